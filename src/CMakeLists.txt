@@ -1,0 +1,54 @@
+# One library per module of ARCHITECTURE.md, layered bottom-up; heavy dependencies stay private
+# to the module that needs them (libtorch: pose2d only).
+
+# --- util: errors, logging, progress, atomic writes, hashing --------------------
+add_library(df3d_util STATIC
+  util/atomic_file.cc util/hash.cc util/log.cc util/parse.cc util/progress.cc util/version.cc)
+target_include_directories(df3d_util PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(df3d_util PRIVATE DF3D_VERSION="${PROJECT_VERSION}")
+target_link_libraries(df3d_util PUBLIC fmt::fmt Threads::Threads PRIVATE spdlog::spdlog df3d_warnings)
+
+# --- geometry: camera model, rig, skeleton ---------------------------------------
+add_library(df3d_geometry STATIC geometry/camera.cc geometry/rig.cc geometry/skeleton.cc)
+target_link_libraries(df3d_geometry PUBLIC df3d_util Eigen3::Eigen PRIVATE df3d_warnings)
+
+# --- io: experiment folder, file formats, configs --------------------------------
+# configs/*.toml are compiled in, so df3d finds its defaults wherever it runs.
+file(GLOB DF3D_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/*.toml)
+set(DF3D_BUILTIN_CONFIG_ENTRIES "")
+foreach(config_file ${DF3D_CONFIG_FILES})
+  get_filename_component(config_name ${config_file} NAME)
+  file(READ ${config_file} config_text)
+  string(APPEND DF3D_BUILTIN_CONFIG_ENTRIES
+         "    {\"${config_name}\", R\"df3d_config(${config_text})df3d_config\"},\n")
+endforeach()
+configure_file(io/builtin_configs.h.in ${CMAKE_BINARY_DIR}/generated/builtin_configs.h @ONLY)
+
+add_library(df3d_io STATIC
+  io/angles.cc io/calibration.cc io/config.cc io/config_files.cc io/csv.cc io/experiment.cc
+  io/frame_reader.cc io/image_header.cc io/manifest.cc io/npy.cc io/points2d.cc io/points3d.cc
+  io/toml_table.cc)
+target_include_directories(df3d_io PRIVATE ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(df3d_io
+  PUBLIC df3d_geometry opencv_core
+  PRIVATE df3d_warnings tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+          opencv_imgcodecs opencv_imgproc opencv_videoio)
+
+# --- pose2d: the only module that sees libtorch ----------------------------------
+if(DF3D_WITH_TORCH)
+  add_library(df3d_pose2d STATIC pose2d/torch_info.cc)
+  target_link_libraries(df3d_pose2d PUBLIC df3d_util PRIVATE df3d_warnings ${TORCH_LIBRARIES})
+  target_include_directories(df3d_pose2d SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+endif()
+
+# --- cli: one function per subcommand; main.cc only dispatches ------------------
+add_library(df3d_cli STATIC cli/cli.cc cli/config_command.cc cli/info_command.cc cli/version.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_warnings CLI11::CLI11 spdlog::spdlog)
+if(DF3D_WITH_TORCH)
+  target_link_libraries(df3d_cli PRIVATE df3d_pose2d)
+  target_compile_definitions(df3d_cli PRIVATE DF3D_WITH_TORCH=1)
+endif()
+
+add_executable(df3d cli/main.cc)
+target_link_libraries(df3d PRIVATE df3d_cli df3d_warnings)
+set_target_properties(df3d PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,61 @@
+#include "df3d/cli/cli.h"
+
+#include <spdlog/spdlog.h>
+
+#include <vector>
+
+#include "commands.h"
+#include "df3d/util/error.h"
+#include "df3d/util/log.h"
+
+namespace df3d::cli {
+
+Config MakeConfig(const GlobalOptions& global) {
+  Config config;
+  for (const auto& file : global.config_files) config.MergeFile(file);
+  for (const auto& assignment : global.assignments) config.Set(assignment);
+  return config;
+}
+
+int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"df3d: 3D pose of tethered Drosophila from a ring of synchronised cameras", "df3d"};
+  app.set_version_flag("--version", VersionText());
+  app.require_subcommand(1);
+  app.fallthrough();
+  GlobalOptions global;
+  app.add_option("--config", global.config_files, "TOML file overriding the defaults (repeatable)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", global.assignments, "Override one key: section.key=value (repeatable)");
+  app.add_option("--log-level", global.log_level, "trace, debug, info, warn, error or off");
+  app.add_option("--log-file", global.log_file, "Also write the log to this file");
+  app.add_flag("-q,--quiet", global.quiet, "Only warnings and errors");
+
+  const std::vector<Command> commands = {AddInfoCommand(app, global, out),
+                                         AddConfigCommand(app, global, out)};
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    const int code = app.exit(error, out, err);
+    return code == 0 ? kExitOk : kExitInputError;
+  }
+  try {
+    LogOptions log;
+    log.level = global.quiet ? "warn" : global.log_level;
+    if (log.level.empty()) log.level = MakeConfig(global).String("log.level");
+    log.file = global.log_file;
+    SetupLogging(log);
+    for (const Command& command : commands) {
+      if (command.app->parsed()) return command.run();
+    }
+    return kExitInputError;
+  } catch (const InputError& error) {
+    err << "df3d: error: " << error.what() << "\n";
+    return kExitInputError;
+  } catch (const std::exception& error) {
+    err << "df3d: internal error: " << error.what() << "\n";
+    return kExitInternalError;
+  }
+}
+
+}  // namespace df3d::cli

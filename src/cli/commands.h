@@ -1,0 +1,39 @@
+// Registration of df3d's subcommands (private to the cli module).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "df3d/io/config.h"
+
+namespace df3d::cli {
+
+// Options of the top-level command, shared by every subcommand.
+struct GlobalOptions {
+  std::vector<std::string> config_files;  // --config FILE (repeatable, later wins)
+  std::vector<std::string> assignments;   // --set section.key=value (repeatable, applied last)
+  std::string log_level;                  // --log-level; empty = the config's log.level
+  std::string log_file;                   // --log-file
+  bool quiet = false;                     // -q: warnings and errors only
+};
+
+// defaults <- --config files <- --set flags.
+Config MakeConfig(const GlobalOptions& global);
+
+// A subcommand and what it does once the command line is parsed (returns the exit code).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<int()> run;
+};
+
+// Each adds its subcommand to `app`.
+Command AddInfoCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddConfigCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+
+// "df3d X.Y.Z" and the versions of the libraries it was built with.
+std::string VersionText();
+
+}  // namespace df3d::cli

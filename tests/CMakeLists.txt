@@ -1,0 +1,21 @@
+add_library(df3d_testing STATIC testing/testing.cc)
+target_include_directories(df3d_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/testing)
+target_link_libraries(df3d_testing PUBLIC GTest::gtest PRIVATE df3d_warnings)
+
+df3d_test(util parse LIBS df3d_util)
+df3d_test(util atomic_file LIBS df3d_util)
+df3d_test(util progress LIBS df3d_util)
+df3d_test(geometry camera LIBS df3d_geometry)
+df3d_test(geometry skeleton_rig LIBS df3d_io)
+df3d_test(io csv_points LIBS df3d_io)
+df3d_test(io calibration LIBS df3d_io)
+df3d_test(io npy LIBS df3d_io)
+df3d_test(io config LIBS df3d_io)
+df3d_test(io manifest LIBS df3d_io)
+df3d_test(io experiment LIBS df3d_io opencv_imgcodecs)
+df3d_test(cli cli LIBS df3d_cli)
+
+# The executable itself, as a user runs it on the real sample.
+add_test(NAME cli.df3d_info_on_sample
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/df3d_info_test.sh $<TARGET_FILE:df3d> ${DF3D_SAMPLE_DIR})
+set_tests_properties(cli.df3d_info_on_sample PROPERTIES SKIP_RETURN_CODE 77)
