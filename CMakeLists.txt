@@ -65,3 +65,4 @@ endfunction()
 
 add_subdirectory(src)
 add_subdirectory(tests)
+add_subdirectory(bench)

@@ -57,8 +57,9 @@ int RunInfo(const InfoOptions& options, const GlobalOptions& global, std::ostrea
 
 Command AddInfoCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out) {
   auto options = std::make_shared<InfoOptions>();
-  CLI::App* command = app.add_subcommand("info", "Describe an experiment folder: cameras, frames, "
-                                                 "image size, source and the stages done");
+  CLI::App* command = app.add_subcommand("info",
+                                         "Describe an experiment folder: cameras, frames, "
+                                         "image size, source and the stages done");
   command->add_option("experiment", options->experiment, "Experiment folder (holding images/)")->required();
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   return {command, [options, &global, &out] { return RunInfo(*options, global, out); }};

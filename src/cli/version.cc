@@ -16,9 +16,9 @@ std::string VersionText() {
                                  EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION, CV_VERSION);
 #ifdef DF3D_WITH_TORCH
   const TorchInfo torch = GetTorchInfo();
-  text += fmt::format(", libtorch {} ({})", torch.version,
-                      torch.cuda_available ? fmt::format("CUDA, {} devices", torch.cuda_devices)
-                                           : std::string("CPU only"));
+  text += fmt::format(
+      ", libtorch {} ({})", torch.version,
+      torch.cuda_available ? fmt::format("CUDA, {} devices", torch.cuda_devices) : std::string("CPU only"));
 #else
   text += ", without libtorch";
 #endif

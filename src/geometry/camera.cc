@@ -33,8 +33,8 @@ Eigen::Vector3d Camera::WorldToCamera(const Eigen::Vector3d& point) const {
 
 Eigen::Vector2d Camera::Project(const Eigen::Vector3d& point) const {
   Eigen::Vector2d pixel;
-  ProjectPoint(rotation.data(), translation.data(), intrinsics.data(), distortion_model,
-               distortion.data(), point.data(), pixel.data());
+  ProjectPoint(rotation.data(), translation.data(), intrinsics.data(), distortion_model, distortion.data(),
+               point.data(), pixel.data());
   return pixel;
 }
 

@@ -24,8 +24,8 @@ VisibilityMask ComputeVisibility(const Rig& rig, const Skeleton& skeleton) {
     for (const auto& limb_name : rig.cameras[c].sees) {
       const int limb = skeleton.LimbIndex(limb_name);
       if (limb < 0) {
-        ThrowInputError("rig '{}': camera {} sees limb '{}', which skeleton '{}' does not have",
-                        rig.name, rig.cameras[c].id, limb_name, skeleton.name());
+        ThrowInputError("rig '{}': camera {} sees limb '{}', which skeleton '{}' does not have", rig.name,
+                        rig.cameras[c].id, limb_name, skeleton.name());
       }
       for (const int joint : skeleton.limbs()[limb].joints) visible(c, joint) = true;
     }

@@ -8,8 +8,8 @@
 namespace df3d {
 
 Skeleton::Skeleton(std::string name, std::vector<std::string> joints, std::vector<Limb> limbs,
-                   std::vector<std::pair<int, int>> extra_bones,
-                   std::vector<std::string> mirror_prefixes, const std::string& origin)
+                   std::vector<std::pair<int, int>> extra_bones, std::vector<std::string> mirror_prefixes,
+                   const std::string& origin)
     : name_(std::move(name)), joints_(std::move(joints)), limbs_(std::move(limbs)) {
   if (joints_.empty()) ThrowInputError("{}: the skeleton has no joints", origin);
   std::set<std::string> seen;

@@ -26,11 +26,13 @@ Camera ParseCamera(const TomlTable& table, const std::string& key) {
   } else if (key_index && *key_index >= 0) {
     camera.id = static_cast<int>(*key_index);
   } else {
-    ThrowInputError("{}: neither the table name nor `name` gives a camera id (expected cam_N or an integer name)",
-                    table.Where("name"));
+    ThrowInputError(
+        "{}: neither the table name nor `name` gives a camera id (expected cam_N or an integer name)",
+        table.Where("name"));
   }
   if (table.Has("fisheye") && table.Bool("fisheye")) {
-    ThrowInputError("{}: fisheye cameras are not supported (expected a pinhole camera)", table.Where("fisheye"));
+    ThrowInputError("{}: fisheye cameras are not supported (expected a pinhole camera)",
+                    table.Where("fisheye"));
   }
   const std::vector<double> size = table.Doubles("size", 2);
   camera.width = static_cast<int>(size[0]);
@@ -49,7 +51,8 @@ Camera ParseCamera(const TomlTable& table, const std::string& key) {
 
   const std::vector<double> distortions = table.Doubles("distortions");
   if (distortions.size() < 4 || distortions.size() > 14) {
-    ThrowInputError("{}: expected OpenCV's k1, k2, p1, p2[, k3] (4 or 5 numbers)", table.Where("distortions"));
+    ThrowInputError("{}: expected OpenCV's k1, k2, p1, p2[, k3] (4 or 5 numbers)",
+                    table.Where("distortions"));
   }
   for (std::size_t i = 5; i < distortions.size(); ++i) {
     if (distortions[i] != 0.0) {
@@ -74,7 +77,8 @@ Camera ParseCamera(const TomlTable& table, const std::string& key) {
                       camera.translation.allFinite() &&
                       std::all_of(camera.distortion.begin(), camera.distortion.end(),
                                   [](double v) { return std::isfinite(v); });
-  if (!finite) ThrowInputError("{}: parameters must be finite numbers (found NaN or inf)", table.Where("rotation"));
+  if (!finite)
+    ThrowInputError("{}: parameters must be finite numbers (found NaN or inf)", table.Where("rotation"));
   return camera;
 }
 
@@ -132,8 +136,8 @@ std::string FormatCalibration(const CameraGroup& group) {
     const Eigen::Matrix3d k = c.CalibrationMatrix();
     std::array<double, 5> opencv = c.distortion;
     if (c.distortion_model == DistortionModel::kRadialXY) {
-      opencv = {0.5 * (c.distortion[0] + c.distortion[2]), 0.5 * (c.distortion[1] + c.distortion[3]),
-                0.0, 0.0, 0.0};
+      opencv = {0.5 * (c.distortion[0] + c.distortion[2]), 0.5 * (c.distortion[1] + c.distortion[3]), 0.0,
+                0.0, 0.0};
     }
     out += fmt::format("[cam_{}]\nname = \"{}\"\nsize = [ {}, {} ]\n", c.id,
                        c.name.empty() ? std::to_string(c.id) : c.name, c.width, c.height);
@@ -164,8 +168,8 @@ void CheckCalibrationCoversRig(const CameraGroup& group, const Rig& rig, const s
   for (const auto& rig_camera : rig.cameras) {
     const Camera* camera = group.Find(rig_camera.id);
     if (camera == nullptr) {
-      ThrowInputError("{}: no [cam_{}] for camera {} of rig '{}'", origin, rig_camera.id,
-                      rig_camera.id, rig.name);
+      ThrowInputError("{}: no [cam_{}] for camera {} of rig '{}'", origin, rig_camera.id, rig_camera.id,
+                      rig.name);
     }
     if (camera->width != rig.image_width || camera->height != rig.image_height) {
       ThrowInputError("{}: camera {} has size {}x{}, but rig '{}' records {}x{}", origin, camera->id,

@@ -54,8 +54,8 @@ void Merge(toml::table& base, const toml::table& over, const std::string& origin
       continue;
     }
     if (target->type() != value.type()) {
-      ThrowInputError("{}: key '{}' must be {} (like its default), not {}", origin, name,
-                      TypeName(*target), TypeName(value));
+      ThrowInputError("{}: key '{}' must be {} (like its default), not {}", origin, name, TypeName(*target),
+                      TypeName(value));
     }
     base.insert_or_assign(key.str(), value);
   }
@@ -91,7 +91,8 @@ void Config::Set(std::string_view assignment) {
   const std::string key(Trim(assignment.substr(0, equals)));
   const std::string value(Trim(assignment.substr(equals + 1)));
   const std::size_t dot = key.rfind('.');
-  if (key.empty() || dot == 0 || dot + 1 == key.size()) ThrowInputError("{}: expected section.key=value", origin);
+  if (key.empty() || dot == 0 || dot + 1 == key.size())
+    ThrowInputError("{}: expected section.key=value", origin);
 
   // Build the nested table "[section] key = value" and merge it like a file.
   std::string section = dot == std::string::npos ? "" : key.substr(0, dot);
@@ -119,7 +120,8 @@ namespace {
 
 const toml::node& Lookup(const toml::table& table, std::string_view key) {
   const toml::node* node = table.at_path(key).node();
-  if (node == nullptr) throw InternalError(fmt::format("config key '{}' has no default in configs/df3d.toml", key));
+  if (node == nullptr)
+    throw InternalError(fmt::format("config key '{}' has no default in configs/df3d.toml", key));
   return *node;
 }
 

@@ -44,8 +44,8 @@ ConfigText ResolveConfig(const std::string& name, const fs::path& relative_to) {
   }
   std::string names;
   for (const auto& builtin : BuiltinConfigNames()) names += " " + builtin;
-  ThrowInputError("config file '{}' not found (tried {}; built-in configs:{})", name,
-                  tried.front().string(), names);
+  ThrowInputError("config file '{}' not found (tried {}; built-in configs:{})", name, tried.front().string(),
+                  names);
 }
 
 Skeleton ParseSkeleton(const ConfigText& config) {
@@ -71,7 +71,8 @@ Skeleton ParseSkeleton(const ConfigText& config) {
   std::vector<std::pair<int, int>> extra_bones;
   if (toml.Has("extra_bones")) {
     const toml::array* bones = toml.table()["extra_bones"].as_array();
-    if (bones == nullptr) ThrowInputError("{}: expected a list of [joint, joint] pairs", toml.Where("extra_bones"));
+    if (bones == nullptr)
+      ThrowInputError("{}: expected a list of [joint, joint] pairs", toml.Where("extra_bones"));
     for (const auto& bone : *bones) {
       const toml::array* pair = bone.as_array();
       if (pair == nullptr || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_string()) {
@@ -124,7 +125,8 @@ Rig ParseRig(const ConfigText& config) {
     camera.distance_mm = camera_table.Has("distance_mm") ? camera_table.Double("distance_mm") : nan;
     rig.cameras.push_back(std::move(camera));
   }
-  if (rig.cameras.size() < 2) ThrowInputError("{}: a rig needs at least two [[camera]] tables", config.origin);
+  if (rig.cameras.size() < 2)
+    ThrowInputError("{}: a rig needs at least two [[camera]] tables", config.origin);
   std::sort(rig.cameras.begin(), rig.cameras.end(),
             [](const RigCamera& a, const RigCamera& b) { return a.id < b.id; });
   return rig;

@@ -91,8 +91,7 @@ long long CsvReader::Int(int column) const {
 double CsvReader::Double(int column, bool allow_missing) const {
   const auto value = ParseDouble(Field(column));
   if (!value && !(allow_missing && IsMissingValue(Field(column)))) {
-    ThrowInputError("{}: column '{}' is '{}', expected a number", Where(), header_.at(column),
-                    Field(column));
+    ThrowInputError("{}: column '{}' is '{}', expected a number", Where(), header_.at(column), Field(column));
   }
   const double result = value ? *value : std::nan("");
   if (!allow_missing && !std::isfinite(result)) {

@@ -57,8 +57,7 @@ std::string IdList(const std::set<int>& ids) {
   return text.empty() ? "none" : text;
 }
 
-void DiscoverImages(Experiment& e, const Rig& rig,
-                    const std::map<int, std::map<int, fs::path>>& images,
+void DiscoverImages(Experiment& e, const Rig& rig, const std::map<int, std::map<int, fs::path>>& images,
                     const DiscoverOptions& options) {
   std::set<int> frames;
   for (const auto& [camera, files] : images) {
@@ -79,10 +78,11 @@ void DiscoverImages(Experiment& e, const Rig& rig,
       const auto it = files.find(frame);
       if (it == files.end()) {
         const int missing = e.num_frames - static_cast<int>(files.size());
-        ThrowInputError("{}: camera {} has no frame {} (expected camera_{}_img_{}.jpg or .png, as "
-                        "other cameras have){}",
-                        e.images_dir().string(), rig_camera.id, frame, rig_camera.id, frame,
-                        missing > 1 ? fmt::format("; camera {} misses {} frames in all", rig_camera.id, missing) : "");
+        ThrowInputError(
+            "{}: camera {} has no frame {} (expected camera_{}_img_{}.jpg or .png, as "
+            "other cameras have){}",
+            e.images_dir().string(), rig_camera.id, frame, rig_camera.id, frame,
+            missing > 1 ? fmt::format("; camera {} misses {} frames in all", rig_camera.id, missing) : "");
       }
       row.push_back(it->second);
     }
@@ -103,10 +103,11 @@ void DiscoverImages(Experiment& e, const Rig& rig,
         e.width = size->width;
         e.height = size->height;
       } else if (size->width != e.width || size->height != e.height) {
-        ThrowInputError("{} (camera {}, frame {}) is {}x{}, but camera {} frame {} is {}x{} (every image "
-                        "must have the same size)",
-                        file.string(), e.camera_ids[c], frame, size->width, size->height,
-                        e.camera_ids[0], e.first_frame, e.width, e.height);
+        ThrowInputError(
+            "{} (camera {}, frame {}) is {}x{}, but camera {} frame {} is {}x{} (every image "
+            "must have the same size)",
+            file.string(), e.camera_ids[c], frame, size->width, size->height, e.camera_ids[0], e.first_frame,
+            e.width, e.height);
       }
     }
   }
@@ -126,8 +127,9 @@ void DiscoverVideos(Experiment& e, const Rig& rig, const std::map<int, fs::path>
       continue;
     }
     if (info.frames != e.num_frames) {
-      ThrowInputError("{} (camera {}) has {} frames, but camera {} has {} (every camera must have the same frames)",
-                      file.string(), rig_camera.id, info.frames, reference_camera, e.num_frames);
+      ThrowInputError(
+          "{} (camera {}) has {} frames, but camera {} has {} (every camera must have the same frames)",
+          file.string(), rig_camera.id, info.frames, reference_camera, e.num_frames);
     }
     if (info.width != e.width || info.height != e.height) {
       ThrowInputError("{} (camera {}) is {}x{}, but camera {} is {}x{}", file.string(), rig_camera.id,
@@ -144,8 +146,9 @@ Experiment DiscoverExperiment(const fs::path& root, const Rig& rig, const Discov
   std::error_code ec;
   if (!fs::is_directory(root, ec)) ThrowInputError("{}: no such experiment folder", root.string());
   if (!fs::is_directory(e.images_dir(), ec)) {
-    ThrowInputError("{}: no images/ folder (expected {} holding camera_{{c}}_img_{{i}}.jpg or camera_{{c}}.mp4)",
-                    root.string(), e.images_dir().string());
+    ThrowInputError(
+        "{}: no images/ folder (expected {} holding camera_{{c}}_img_{{i}}.jpg or camera_{{c}}.mp4)",
+        root.string(), e.images_dir().string());
   }
   std::map<int, std::map<int, fs::path>> images;
   std::map<int, fs::path> videos;

@@ -79,8 +79,8 @@ cv::Mat FrameReader::Read(int camera_index, int frame) {
     ThrowInputError("{} (camera {}, frame {}): cannot decode the image", file, camera, frame);
   }
   if (image.cols != e.width || image.rows != e.height) {
-    ThrowInputError("{} (camera {}, frame {}): decoded image is {}x{}, expected {}x{}", file, camera,
-                    frame, image.cols, image.rows, e.width, e.height);
+    ThrowInputError("{} (camera {}, frame {}): decoded image is {}x{}, expected {}x{}", file, camera, frame,
+                    image.cols, image.rows, e.width, e.height);
   }
   return image;
 }

@@ -32,8 +32,8 @@ std::optional<ImageSize> JpegSize(std::ifstream& in) {
     }
     const int length = BigEndian16(&segment[2]);
     if (length < 2) return std::nullopt;
-    const bool start_of_frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 &&
-                                marker != 0xC8 && marker != 0xCC;
+    const bool start_of_frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (start_of_frame) {
       // Precision (1), height (2), width (2).
       if (!in.read(reinterpret_cast<char*>(segment.data()), 5)) return std::nullopt;

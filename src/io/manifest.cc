@@ -28,7 +28,8 @@ Manifest Manifest::Load(const fs::path& path) {
     for (const auto& [stage, entry] : root.at("stages").items()) {
       StageRecord record;
       for (const auto& input : entry.at("inputs")) {
-        record.inputs.push_back({input.at("path").get<std::string>(), input.at("fingerprint").get<std::string>()});
+        record.inputs.push_back(
+            {input.at("path").get<std::string>(), input.at("fingerprint").get<std::string>()});
       }
       for (const auto& [key, value] : entry.at("parameters").items()) {
         record.parameters[key] = value.get<std::string>();
@@ -40,7 +41,8 @@ Manifest Manifest::Load(const fs::path& path) {
       manifest.stages_[stage] = std::move(record);
     }
   } catch (const json::exception& error) {
-    ThrowInputError("{}: malformed manifest ({}); delete it to redo every stage", path.string(), error.what());
+    ThrowInputError("{}: malformed manifest ({}); delete it to redo every stage", path.string(),
+                    error.what());
   }
   return manifest;
 }
@@ -49,7 +51,8 @@ void Manifest::Save(const fs::path& path) const {
   json stages = json::object();
   for (const auto& [stage, record] : stages_) {
     json inputs = json::array();
-    for (const auto& input : record.inputs) inputs.push_back({{"path", input.path}, {"fingerprint", input.fingerprint}});
+    for (const auto& input : record.inputs)
+      inputs.push_back({{"path", input.path}, {"fingerprint", input.fingerprint}});
     stages[stage] = {{"inputs", inputs},
                      {"parameters", record.parameters},
                      {"outputs", record.outputs},

@@ -93,24 +93,34 @@ void WriteNpy(const std::filesystem::path& path, const std::string& descr,
 
 NpyArray ReadNpy(const std::filesystem::path& path) {
   const std::string origin = path.string();
-  const std::string file = ReadTextFile(path);
-  if (file.size() < kMagicSize + 4 || file.compare(0, kMagicSize, kMagic, kMagicSize) != 0) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) ThrowInputError("cannot read {}", origin);
+  const auto file_size = static_cast<std::size_t>(in.tellg());
+  in.seekg(0);
+  char start[12] = {};
+  in.read(start, sizeof(start));
+  const auto got = static_cast<std::size_t>(in.gcount());
+  if (got < 10 || std::memcmp(start, kMagic, kMagicSize) != 0) {
     ThrowInputError("{}: not a .npy file (bad magic)", origin);
   }
-  const int major = static_cast<unsigned char>(file[kMagicSize]);
+  const int major = static_cast<unsigned char>(start[kMagicSize]);
   std::size_t length = 0, prefix = 0;
   if (major == 1) {
-    length = static_cast<unsigned char>(file[8]) | (static_cast<unsigned char>(file[9]) << 8);
+    length = static_cast<unsigned char>(start[8]) | (static_cast<unsigned char>(start[9]) << 8);
     prefix = 10;
   } else if (major == 2 || major == 3) {
-    if (file.size() < 12) ThrowInputError("{}: truncated .npy header", origin);
-    for (int i = 0; i < 4; ++i) length |= static_cast<std::size_t>(static_cast<unsigned char>(file[8 + i])) << (8 * i);
+    if (got < 12) ThrowInputError("{}: truncated .npy header", origin);
+    for (int i = 0; i < 4; ++i) {
+      length |= static_cast<std::size_t>(static_cast<unsigned char>(start[8 + i])) << (8 * i);
+    }
     prefix = 12;
   } else {
     ThrowInputError("{}: unsupported .npy format version {}", origin, major);
   }
-  if (file.size() < prefix + length) ThrowInputError("{}: truncated .npy header", origin);
-  const std::string header = file.substr(prefix, length);
+  if (file_size < prefix + length) ThrowInputError("{}: truncated .npy header", origin);
+  std::string header(length, '\0');
+  in.seekg(static_cast<std::streamoff>(prefix));
+  in.read(header.data(), static_cast<std::streamsize>(length));
 
   NpyArray array;
   array.origin_ = origin;
@@ -121,8 +131,8 @@ NpyArray ReadNpy(const std::filesystem::path& path) {
   array.descr = descr.substr(1, descr.size() - 2);
   if (array.descr.size() == 3 && array.descr[0] == '=') array.descr[0] = '<';
   if (ItemSize(array.descr) == 0) {
-    ThrowInputError("{}: unsupported dtype '{}' (expected little-endian int, uint, float or bool)",
-                    origin, array.descr);
+    ThrowInputError("{}: unsupported dtype '{}' (expected little-endian int, uint, float or bool)", origin,
+                    array.descr);
   }
   if (DictValue(header, "fortran_order", origin) != "False") {
     ThrowInputError("{}: Fortran-ordered arrays are not supported (save with C order)", origin);
@@ -145,12 +155,14 @@ NpyArray ReadNpy(const std::filesystem::path& path) {
     dims.remove_prefix(comma + 1);
   }
   const std::size_t expected = array.size() * ItemSize(array.descr);
-  const std::size_t available = file.size() - prefix - length;
+  const std::size_t available = file_size - prefix - length;
   if (available != expected) {
     ThrowInputError("{}: {} bytes of data, but shape {} of '{}' needs {} (truncated file?)", origin,
                     available, shape, array.descr, expected);
   }
-  array.bytes.assign(file.begin() + static_cast<std::ptrdiff_t>(prefix + length), file.end());
+  array.bytes.resize(expected);
+  in.read(reinterpret_cast<char*>(array.bytes.data()), static_cast<std::streamsize>(expected));
+  if (static_cast<std::size_t>(in.gcount()) != expected) ThrowInputError("{}: error while reading", origin);
   return array;
 }
 

@@ -1,8 +1,9 @@
 #include "df3d/io/points2d.h"
 
 #include <algorithm>
-#include <map>
+#include <cstdint>
 #include <tuple>
+#include <unordered_map>
 
 #include "df3d/io/csv.h"
 #include "df3d/util/atomic_file.h"
@@ -21,16 +22,19 @@ std::vector<Detection2D> ReadPoints2D(const std::filesystem::path& path, const S
   const int score_column = csv.RequireColumn("score");
 
   std::vector<Detection2D> detections;
-  std::map<std::tuple<int, int, int>, int> first_line;
+  // (frame, camera, joint) packed into one key -> line where it was first given.
+  std::unordered_map<std::uint64_t, int> first_line;
   while (csv.Next()) {
     Detection2D d;
     const long long frame = csv.Int(frame_column);
     if (frame < 0) ThrowInputError("{}: frame {} is negative", csv.Where(), frame);
     d.frame = static_cast<int>(frame);
-    d.camera = static_cast<int>(csv.Int(camera_column));
+    const long long camera = csv.Int(camera_column);
+    if (camera < 0 || camera > 0xffff)
+      ThrowInputError("{}: camera {} is not a camera id (0..65535)", csv.Where(), camera);
+    d.camera = static_cast<int>(camera);
     if (options.rig != nullptr && options.rig->CameraIndex(d.camera) < 0) {
-      ThrowInputError("{}: camera {} is not a camera of rig '{}'", csv.Where(), d.camera,
-                      options.rig->name);
+      ThrowInputError("{}: camera {} is not a camera of rig '{}'", csv.Where(), d.camera, options.rig->name);
     }
     d.joint = skeleton.JointIndex(csv.Field(joint_column));
     if (d.joint < 0) {
@@ -41,10 +45,13 @@ std::vector<Detection2D> ReadPoints2D(const std::filesystem::path& path, const S
     d.x = csv.Double(x_column, false);
     d.y = csv.Double(y_column, false);
     d.score = csv.Double(score_column, false);
-    const auto [it, inserted] = first_line.emplace(std::tuple(d.frame, d.camera, d.joint), csv.line());
+    const std::uint64_t key = (static_cast<std::uint64_t>(d.frame) << 32) |
+                              (static_cast<std::uint64_t>(d.camera & 0xffff) << 16) |
+                              static_cast<std::uint64_t>(d.joint);
+    const auto [it, inserted] = first_line.emplace(key, csv.line());
     if (!inserted) {
-      ThrowInputError("{}: frame {}, camera {}, joint {} was already given on line {}", csv.Where(),
-                      d.frame, d.camera, skeleton.joint_name(d.joint), it->second);
+      ThrowInputError("{}: frame {}, camera {}, joint {} was already given on line {}", csv.Where(), d.frame,
+                      d.camera, skeleton.joint_name(d.joint), it->second);
     }
     detections.push_back(d);
   }
@@ -59,8 +66,8 @@ void WritePoints2D(const std::filesystem::path& path, std::vector<Detection2D> d
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "frame,camera,joint,x,y,score\n";
     for (const auto& d : detections) {
-      out << d.frame << ',' << d.camera << ',' << skeleton.joint_name(d.joint) << ','
-          << FormatDouble(d.x) << ',' << FormatDouble(d.y) << ',' << FormatDouble(d.score) << '\n';
+      out << d.frame << ',' << d.camera << ',' << skeleton.joint_name(d.joint) << ',' << FormatDouble(d.x)
+          << ',' << FormatDouble(d.y) << ',' << FormatDouble(d.score) << '\n';
     }
   });
 }

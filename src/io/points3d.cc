@@ -52,8 +52,8 @@ Points3D ReadPoints3D(const std::filesystem::path& path, const Skeleton& skeleto
     const std::string joint = JointOfColumn(column);
     const bool anipose_extra = column.rfind("M_", 0) == 0 || column.rfind("center_", 0) == 0;
     if (!joint.empty() && !anipose_extra && skeleton.JointIndex(joint) < 0) {
-      ThrowInputError("{}:1: column '{}' names unknown joint '{}' (skeleton '{}')", path.string(),
-                      column, joint, skeleton.name());
+      ThrowInputError("{}:1: column '{}' names unknown joint '{}' (skeleton '{}')", path.string(), column,
+                      joint, skeleton.name());
     }
   }
   const int joints = skeleton.num_joints();

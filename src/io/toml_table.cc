@@ -23,8 +23,8 @@ std::shared_ptr<const toml::table> ParseTomlFile(const std::filesystem::path& pa
 TomlTable::TomlTable(std::shared_ptr<const toml::table> root, std::string origin)
     : TomlTable(root, root.get(), std::move(origin), "") {}
 
-TomlTable::TomlTable(std::shared_ptr<const toml::table> root, const toml::table* table,
-                     std::string origin, std::string prefix)
+TomlTable::TomlTable(std::shared_ptr<const toml::table> root, const toml::table* table, std::string origin,
+                     std::string prefix)
     : root_(std::move(root)), table_(table), origin_(std::move(origin)), prefix_(std::move(prefix)) {}
 
 bool TomlTable::Has(std::string_view key) const { return table_->contains(key); }
@@ -100,8 +100,8 @@ std::vector<std::string> TomlTable::Strings(std::string_view key) const {
 }
 
 std::vector<double> TomlTable::Matrix(std::string_view key, int rows, int cols) const {
-  const std::string expected = fmt::format("a {}x{} matrix (a list of {} lists of {} numbers)",
-                                           rows, cols, rows, cols);
+  const std::string expected =
+      fmt::format("a {}x{} matrix (a list of {} lists of {} numbers)", rows, cols, rows, cols);
   const toml::array* array = Require(key, expected).as_array();
   if (array == nullptr || static_cast<int>(array->size()) != rows) Fail(key, expected);
   std::vector<double> values;

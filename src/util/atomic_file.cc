@@ -19,8 +19,7 @@ namespace {
 fs::path TemporarySibling(const fs::path& path) {
   static std::atomic<unsigned> counter{0};
   std::random_device entropy;
-  const std::string suffix =
-      fmt::format(".tmp-{}-{}-{:08x}", ::getpid(), counter.fetch_add(1), entropy());
+  const std::string suffix = fmt::format(".tmp-{}-{}-{:08x}", ::getpid(), counter.fetch_add(1), entropy());
   return path.parent_path() / (path.filename().string() + suffix);
 }
 
@@ -68,7 +67,8 @@ void AtomicFile::Commit() {
   FsyncPath(temporary_path_, false);
   std::error_code ec;
   fs::rename(temporary_path_, path_, ec);
-  if (ec) ThrowInputError("cannot rename {} to {}: {}", temporary_path_.string(), path_.string(), ec.message());
+  if (ec)
+    ThrowInputError("cannot rename {} to {}: {}", temporary_path_.string(), path_.string(), ec.message());
   FsyncPath(path_.parent_path().empty() ? fs::path(".") : path_.parent_path(), true);
   committed_ = true;
 }
@@ -117,12 +117,24 @@ void AtomicDirectory::Commit() {
 }
 
 std::string ReadTextFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) ThrowInputError("cannot read {}: {}", path.string(), std::strerror(errno));
-  std::ostringstream contents;
-  contents << in.rdbuf();
-  if (in.bad()) ThrowInputError("error while reading {}", path.string());
-  return contents.str();
+  const std::streamoff size = in.tellg();
+  std::string contents;
+  if (size > 0) {
+    contents.resize(static_cast<std::size_t>(size));
+    in.seekg(0);
+    in.read(contents.data(), size);
+    if (in.gcount() != size) ThrowInputError("error while reading {}", path.string());
+  } else {
+    // Not seekable or empty: read what there is.
+    in.clear();
+    in.seekg(0);
+    std::ostringstream stream;
+    stream << in.rdbuf();
+    contents = stream.str();
+  }
+  return contents;
 }
 
 }  // namespace df3d

@@ -13,8 +13,7 @@ namespace df3d {
 void SetupLogging(const LogOptions& options) {
   const spdlog::level::level_enum level = spdlog::level::from_str(options.level);
   if (level == spdlog::level::off && options.level != "off") {
-    ThrowInputError("unknown log level '{}': expected trace, debug, info, warn, error or off",
-                    options.level);
+    ThrowInputError("unknown log level '{}': expected trace, debug, info, warn, error or off", options.level);
   }
   std::vector<spdlog::sink_ptr> sinks;
   auto terminal = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();

@@ -17,8 +17,8 @@ std::string FormatDuration(double seconds) {
 
 }  // namespace
 
-std::string FormatProgress(const std::string& label, std::size_t done, std::size_t total,
-                           double elapsed_s, int bar_width) {
+std::string FormatProgress(const std::string& label, std::size_t done, std::size_t total, double elapsed_s,
+                           int bar_width) {
   std::string text = label;
   if (bar_width > 0 && total > 0) {
     const auto filled = static_cast<int>(

@@ -30,7 +30,9 @@ Result RunDf3d(std::vector<std::string> args) {
   return result;
 }
 
-bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 // A copy of the sample's images/ as symlinks (fast, and the sample stays untouched).
 fs::path LinkSample(const fs::path& sample, const fs::path& into, const std::string& from = "images") {
@@ -67,7 +69,8 @@ TEST(Cli, ConfigPrintsTheEffectiveConfiguration) {
   const Result result = RunDf3d({"--set", "progress.line_interval_s=2.5", "config"});
   EXPECT_EQ(result.code, 0) << result.err;
   EXPECT_TRUE(Contains(result.out, "line_interval_s = 2.5")) << result.out;
-  EXPECT_TRUE(Contains(result.out, "rig = 'rig_deepfly3d.toml'") || Contains(result.out, "rig = \"rig_deepfly3d.toml\""))
+  EXPECT_TRUE(Contains(result.out, "rig = 'rig_deepfly3d.toml'") ||
+              Contains(result.out, "rig = \"rig_deepfly3d.toml\""))
       << result.out;
 }
 

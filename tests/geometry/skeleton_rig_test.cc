@@ -88,16 +88,21 @@ TEST(RigFile, MalformedRigsNameTheKey) {
   ExpectRigError(head + "[[camera]]\nid = 0\nsees = [\"RF\"]\n[[camera]]\nid = 1\nsees = [\"RF\"]\n",
                  "key 'image_size' is missing");
   ExpectRigError(head + "image_size = [960]\n", "key 'image_size'");
-  ExpectRigError(head + "image_size = [960, 480]\n[[camera]]\nid = 0\nsees = [\"RF\"]\n[[camera]]\nid = 0\nsees = [\"RF\"]\n",
+  ExpectRigError(head +
+                     "image_size = [960, 480]\n[[camera]]\nid = 0\nsees = [\"RF\"]\n[[camera]]\nid = 0\nsees "
+                     "= [\"RF\"]\n",
                  "camera id 0 is listed twice");
-  ExpectRigError(head + "image_size = [960, 480]\n[[camera]]\nid = 0\nsees = [\"XX\"]\n[[camera]]\nid = 1\nsees = [\"RF\"]\n",
+  ExpectRigError(head +
+                     "image_size = [960, 480]\n[[camera]]\nid = 0\nsees = [\"XX\"]\n[[camera]]\nid = 1\nsees "
+                     "= [\"RF\"]\n",
                  "camera 0 sees limb 'XX'");
   ExpectRigError(head + "image_size = [960, 480\n", "rig.toml:4");
 }
 
 TEST(SkeletonFile, UnknownJointInALimbIsNamed) {
   testing::TempDir dir;
-  testing::WriteFile(dir / "skel.toml", "name = \"s\"\njoints = [\"a\"]\n[[limb]]\nname = \"l\"\njoints = [\"a\", \"zz\"]\n");
+  testing::WriteFile(dir / "skel.toml",
+                     "name = \"s\"\njoints = [\"a\"]\n[[limb]]\nname = \"l\"\njoints = [\"a\", \"zz\"]\n");
   try {
     ParseSkeleton(ResolveConfig((dir / "skel.toml").string()));
     FAIL();

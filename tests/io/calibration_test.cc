@@ -81,7 +81,8 @@ TEST(Calibration, RoundTripIsExactForBothModels) {
   // aniposelib sees the paper's model through its nearest OpenCV form.
   const std::string text = ReadTextFile(dir / "calibration.toml");
   EXPECT_NE(text.find("radial_xy = [ -0.125, 0.0625, -0.1, 0.3333333333333333 ]"), std::string::npos) << text;
-  EXPECT_NE(text.find("distortions = [ -0.1125, 0.19791666666666666, 0.0, 0.0, 0.0 ]"), std::string::npos) << text;
+  EXPECT_NE(text.find("distortions = [ -0.1125, 0.19791666666666666, 0.0, 0.0, 0.0 ]"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("source = \"df3d test\""), std::string::npos);
 }
 
@@ -119,15 +120,21 @@ TEST(Calibration, MalformedFilesNameTheKey) {
       "distortions = [0.0, 0.0, 0.0, 0.0, 0.0]\nrotation = [0.0, 0.0, 0.0]\ntranslation = [0.0, 0.0, 1.0]\n";
   const std::string k = "matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n";
   ExpectError(cam + k + rest + "translation = 3", "calib.toml:8");  // bad TOML: key repeated
-  ExpectError(cam + "matrix = [[1.0, 0.0], [0.0, 1.0]]\n" + rest, "key 'cam_0.matrix': expected a 3x3 matrix");
+  ExpectError(cam + "matrix = [[1.0, 0.0], [0.0, 1.0]]\n" + rest,
+              "key 'cam_0.matrix': expected a 3x3 matrix");
   ExpectError(cam + "matrix = [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n" + rest, "no skew");
-  ExpectError(cam + k + "distortions = [0.0, 0.0, 0.0, 0.0, 0.0]\nrotation = [0.0, 0.0]\ntranslation = [0.0, 0.0, 1.0]\n",
-              "key 'cam_0.rotation': expected a list of 3 numbers");
+  ExpectError(
+      cam + k +
+          "distortions = [0.0, 0.0, 0.0, 0.0, 0.0]\nrotation = [0.0, 0.0]\ntranslation = [0.0, 0.0, 1.0]\n",
+      "key 'cam_0.rotation': expected a list of 3 numbers");
   ExpectError(cam + k + rest + "fisheye = true\n", "fisheye cameras are not supported");
   ExpectError(cam + k, "key 'cam_0.distortions' is missing");
-  ExpectError(cam + k + rest + "[cam_1]\nname = \"0\"\n" + "size = [960, 480]\n" + k + rest, "camera id 0 appears twice");
+  ExpectError(cam + k + rest + "[cam_1]\nname = \"0\"\n" + "size = [960, 480]\n" + k + rest,
+              "camera id 0 appears twice");
   ExpectError("[metadata]\n", "no [cam_N] tables");
-  ExpectError(cam + k + "distortions = [nan, 0.0, 0.0, 0.0, 0.0]\nrotation = [0.0, 0.0, 0.0]\ntranslation = [0.0, 0.0, 1.0]\n",
+  ExpectError(cam + k +
+                  "distortions = [nan, 0.0, 0.0, 0.0, 0.0]\nrotation = [0.0, 0.0, 0.0]\ntranslation = [0.0, "
+                  "0.0, 1.0]\n",
               "finite");
 }
 

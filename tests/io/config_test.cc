@@ -29,7 +29,7 @@ TEST(Config, DefaultsThenFileThenFlags) {
   EXPECT_EQ(config.String("log.level"), "debug");
   EXPECT_EQ(config.Double("progress.line_interval_s"), 2.0) << "an integer where a float is expected is fine";
 
-  config.Set("log.level=warn");          // bare text for a string key
+  config.Set("log.level=warn");  // bare text for a string key
   config.Set("experiment.rig = \"x.toml\"");
   config.Set("progress.line_interval_s=0.5");
   EXPECT_EQ(config.String("log.level"), "warn");

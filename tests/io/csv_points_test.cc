@@ -35,9 +35,8 @@ void ExpectInputError(F read, std::initializer_list<std::string> parts) {
 
 TEST(Points2D, RoundTripIsExactAndSorted) {
   testing::TempDir dir;
-  std::vector<Detection2D> rows = {{3, 1, 37, 100.125, 200.5, 0.75},
-                                   {0, 6, 0, 1.0 / 3.0, 479.0, 1e-7},
-                                   {0, 2, 5, 959.999, 0.0, 1.0}};
+  std::vector<Detection2D> rows = {
+      {3, 1, 37, 100.125, 200.5, 0.75}, {0, 6, 0, 1.0 / 3.0, 479.0, 1e-7}, {0, 2, 5, 959.999, 0.0, 1.0}};
   WritePoints2D(dir / "points2d.csv", rows, Fly().skeleton);
   const auto back = ReadPoints2D(dir / "points2d.csv", Fly().skeleton);
   ASSERT_EQ(back.size(), 3u);
@@ -76,13 +75,15 @@ TEST(Points2D, MalformedInputsNameFileLineAndWhat) {
   check(header + "x,0,RF_body_coxa,1,2,0.5\n", {"p.csv:2", "column 'frame'", "integer"});
   check(header + "-1,0,RF_body_coxa,1,2,0.5\n", {"p.csv:2", "negative"});
   check("frame,camera,joint,x,y\n", {"p.csv:1", "no column 'score'"});
-  check(header + "0,0,RF_body_coxa,1,2,0.5\n0,0,RF_body_coxa,3,4,0.5\n", {"p.csv:3", "already given on line 2"});
+  check(header + "0,0,RF_body_coxa,1,2,0.5\n0,0,RF_body_coxa,3,4,0.5\n",
+        {"p.csv:3", "already given on line 2"});
   check("", {"empty file"});
 }
 
 TEST(Points2D, ExtraColumnsAndQuotedFieldsAreAccepted) {
   testing::TempDir dir;
-  testing::WriteFile(dir / "p.csv", "frame,camera,joint,x,y,score,visible\r\n0,1,\"LH_tarsus_tip\",5,6,0.9,1\r\n\r\n");
+  testing::WriteFile(dir / "p.csv",
+                     "frame,camera,joint,x,y,score,visible\r\n0,1,\"LH_tarsus_tip\",5,6,0.9,1\r\n\r\n");
   const auto rows = ReadPoints2D(dir / "p.csv", Fly().skeleton);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(Fly().skeleton.joint_name(rows[0].joint), "LH_tarsus_tip");
@@ -131,11 +132,14 @@ TEST(Points3D, AniposeExtraColumnsAreIgnoredAndUnknownJointsRejected) {
   EXPECT_TRUE(std::isnan(points.error(0, 20)));
 
   testing::WriteFile(dir / "bad.csv", header + "wing_x,fnum\n" + row + "1,4\n");
-  ExpectInputError([&] { ReadPoints3D(dir / "bad.csv", Fly().skeleton); }, {"bad.csv:1", "unknown joint 'wing'"});
+  ExpectInputError([&] { ReadPoints3D(dir / "bad.csv", Fly().skeleton); },
+                   {"bad.csv:1", "unknown joint 'wing'"});
   testing::WriteFile(dir / "missing.csv", "RF_body_coxa_x,fnum\n1,0\n");
-  ExpectInputError([&] { ReadPoints3D(dir / "missing.csv", Fly().skeleton); }, {"no column 'RF_body_coxa_y'"});
+  ExpectInputError([&] { ReadPoints3D(dir / "missing.csv", Fly().skeleton); },
+                   {"no column 'RF_body_coxa_y'"});
   testing::WriteFile(dir / "text.csv", header + "fnum\n" + row.substr(0, row.size() - 2) + "x,0\n");
-  ExpectInputError([&] { ReadPoints3D(dir / "text.csv", Fly().skeleton); }, {"text.csv:2", "L_stripe_3_z", "a number"});
+  ExpectInputError([&] { ReadPoints3D(dir / "text.csv", Fly().skeleton); },
+                   {"text.csv:2", "L_stripe_3_z", "a number"});
 }
 
 TEST(Angles, RoundTrip) {

@@ -31,7 +31,8 @@ void WriteImage(const fs::path& path, int width, int height, int value = 128) {
 // Cameras 0-2, frames 0-4, as DeepFly3D names them.
 void WriteSmallExperiment(const fs::path& root, const std::string& pattern = "camera_{}_img_{}.jpg") {
   for (int c = 0; c < 3; ++c) {
-    for (int i = 0; i < 5; ++i) WriteImage(root / "images" / fmt::format(fmt::runtime(pattern), c, i), 64, 32, 40 * c + i);
+    for (int i = 0; i < 5; ++i)
+      WriteImage(root / "images" / fmt::format(fmt::runtime(pattern), c, i), 64, 32, 40 * c + i);
   }
 }
 
@@ -130,7 +131,8 @@ TEST(FrameReader, DecodeFailureNamesFileCameraAndFrame) {
   WriteSmallExperiment(dir.path());
   const Experiment e = DiscoverExperiment(dir.path(), SmallRig());
   // Valid header, broken pixels: discovery passes, decoding does not.
-  const std::string header(reinterpret_cast<const char*>("\xFF\xD8\xFF\xC0\x00\x0B\x08\x00\x20\x00\x40\x01\x01\x11\x00"), 15);
+  const std::string header(
+      reinterpret_cast<const char*>("\xFF\xD8\xFF\xC0\x00\x0B\x08\x00\x20\x00\x40\x01\x01\x11\x00"), 15);
   testing::WriteFile(dir / "images" / "camera_1_img_4.jpg", header);
   FrameReader reader(e);
   try {

@@ -24,7 +24,8 @@ TEST(Npy, RoundTripOfACandidatesShapedArray) {
 
   const std::string bytes = ReadTextFile(dir / "candidates.npy");
   EXPECT_EQ(bytes.substr(0, 6), "\x93NUMPY");
-  const std::size_t header_length = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
+  const std::size_t header_length =
+      static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
   EXPECT_EQ((10 + header_length) % 64, 0u) << "data is 64-byte aligned";
   EXPECT_NE(bytes.find("'shape': (7, 2, 38, 10, 3)"), std::string::npos);
 
@@ -84,7 +85,8 @@ TEST(Npy, NumpyLoadsIt) {
   testing::TempDir dir;
   const float values[6] = {0.5f, 1.5f, 2.5f, 3.5f, 4.5f, 5.5f};
   WriteNpy<float>(dir / "a.npy", {2, 3}, values);
-  const std::string command = "/usr/bin/python3 -c \"import numpy as np; a = np.load('" + (dir / "a.npy").string() +
+  const std::string command = "/usr/bin/python3 -c \"import numpy as np; a = np.load('" +
+                              (dir / "a.npy").string() +
                               "'); assert a.shape == (2, 3) and a.dtype == np.float32 and a[1, 2] == 5.5\"";
   EXPECT_EQ(std::system(command.c_str()), 0);
 }

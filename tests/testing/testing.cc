@@ -13,7 +13,8 @@ namespace fs = std::filesystem;
 TempDir::TempDir() {
   std::random_device entropy;
   for (int attempt = 0; attempt < 100; ++attempt) {
-    path_ = fs::temp_directory_path() / ("df3d-test-" + std::to_string(::getpid()) + "-" + std::to_string(entropy()));
+    path_ = fs::temp_directory_path() /
+            ("df3d-test-" + std::to_string(::getpid()) + "-" + std::to_string(entropy()));
     if (fs::create_directory(path_)) return;
   }
   throw std::runtime_error("cannot create a temporary folder");

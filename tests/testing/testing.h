@@ -30,7 +30,7 @@ std::optional<std::filesystem::path> SampleDir();
 }  // namespace df3d::testing
 
 // Skips the current test, saying why, when the real sample is absent.
-#define DF3D_REQUIRE_SAMPLE(var)                                                              \
-  const auto var##_optional = ::df3d::testing::SampleDir();                                   \
+#define DF3D_REQUIRE_SAMPLE(var)                                                                    \
+  const auto var##_optional = ::df3d::testing::SampleDir();                                         \
   if (!var##_optional) GTEST_SKIP() << "DeepFly3D sample not found (set DF3D_SAMPLE_DIR); skipped"; \
   const std::filesystem::path var = *var##_optional

@@ -71,8 +71,8 @@ void Distort(DistortionModel model, const T* coefficients, const T& x, const T& 
 
 // Projects a world point to a (distorted) pixel. intrinsics = fx, fy, cx, cy.
 template <typename T>
-void ProjectPoint(const T* rotation, const T* translation, const T* intrinsics,
-                  DistortionModel model, const T* distortion, const T* point, T* pixel) {
+void ProjectPoint(const T* rotation, const T* translation, const T* intrinsics, DistortionModel model,
+                  const T* distortion, const T* point, T* pixel) {
   T p[3];
   RotatePoint(rotation, point, p);
   for (int i = 0; i < 3; ++i) p[i] += translation[i];

@@ -15,7 +15,7 @@ namespace df3d {
 
 // The stages of the pipeline, in the order `df3d run` runs them.
 inline constexpr std::array<std::string_view, 5> kPipelineStages = {"pose2d", "calibrate", "correct",
-                                                                     "angles", "report"};
+                                                                    "angles", "report"};
 
 struct ManifestInput {
   // Relative to the experiment folder ("images", "df3d/pose2d/points2d.csv").

@@ -10,12 +10,28 @@
 namespace df3d {
 
 // dtype descriptors df3d reads and writes.
-template <typename T> struct NpyDtype;
-template <> struct NpyDtype<float> { static constexpr const char* kDescr = "<f4"; };
-template <> struct NpyDtype<double> { static constexpr const char* kDescr = "<f8"; };
-template <> struct NpyDtype<std::int32_t> { static constexpr const char* kDescr = "<i4"; };
-template <> struct NpyDtype<std::int64_t> { static constexpr const char* kDescr = "<i8"; };
-template <> struct NpyDtype<std::uint8_t> { static constexpr const char* kDescr = "|u1"; };
+template <typename T>
+struct NpyDtype;
+template <>
+struct NpyDtype<float> {
+  static constexpr const char* kDescr = "<f4";
+};
+template <>
+struct NpyDtype<double> {
+  static constexpr const char* kDescr = "<f8";
+};
+template <>
+struct NpyDtype<std::int32_t> {
+  static constexpr const char* kDescr = "<i4";
+};
+template <>
+struct NpyDtype<std::int64_t> {
+  static constexpr const char* kDescr = "<i8";
+};
+template <>
+struct NpyDtype<std::uint8_t> {
+  static constexpr const char* kDescr = "|u1";
+};
 
 struct NpyArray {
   std::string descr;               // e.g. "<f4"

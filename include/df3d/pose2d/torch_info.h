@@ -6,10 +6,10 @@
 namespace df3d {
 
 struct TorchInfo {
-  std::string version;      // e.g. "1.13.1"
+  std::string version;  // e.g. "1.13.1"
   bool cuda_available = false;
   int cuda_devices = 0;
-  int threads = 0;          // intra-op threads libtorch uses now
+  int threads = 0;  // intra-op threads libtorch uses now
 };
 
 TorchInfo GetTorchInfo();

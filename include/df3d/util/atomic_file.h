@@ -34,8 +34,7 @@ class AtomicFile {
 };
 
 // Writes `path` atomically with `write`, which fills the stream.
-void WriteFileAtomically(const std::filesystem::path& path,
-                         const std::function<void(std::ostream&)>& write);
+void WriteFileAtomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
 // Writes `contents` to `path` atomically.
 void WriteTextFileAtomically(const std::filesystem::path& path, const std::string& contents);

@@ -37,10 +37,9 @@ class InternalError : public std::logic_error {
 
 }  // namespace df3d
 
-#define DF3D_CHECK(condition)                                                          \
-  do {                                                                                 \
-    if (!(condition)) {                                                                \
-      throw ::df3d::InternalError(::fmt::format("{}:{}: check failed: {}", __FILE__, \
-                                                __LINE__, #condition));                \
-    }                                                                                  \
+#define DF3D_CHECK(condition)                                                                                \
+  do {                                                                                                       \
+    if (!(condition)) {                                                                                      \
+      throw ::df3d::InternalError(::fmt::format("{}:{}: check failed: {}", __FILE__, __LINE__, #condition)); \
+    }                                                                                                        \
   } while (false)

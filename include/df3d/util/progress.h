@@ -23,8 +23,8 @@ struct ProgressOptions {
 };
 
 // "label [#########.........] 30/100  12.5/s  ETA 0:05" (the bar only when bar_width > 0).
-std::string FormatProgress(const std::string& label, std::size_t done, std::size_t total,
-                           double elapsed_s, int bar_width);
+std::string FormatProgress(const std::string& label, std::size_t done, std::size_t total, double elapsed_s,
+                           int bar_width);
 
 // Thread-safe: Advance() may be called from worker threads.
 class ProgressBar {

@@ -1,0 +1,3 @@
+# One benchmark program or script per stage; each prints a table (see bench/RESULTS.md).
+add_executable(df3d_io_bench io_bench.cc)
+target_link_libraries(df3d_io_bench PRIVATE df3d_io df3d_warnings)
