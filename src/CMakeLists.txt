@@ -3,7 +3,8 @@
 
 # --- util: errors, logging, progress, atomic writes, hashing --------------------
 add_library(df3d_util STATIC
-  util/atomic_file.cc util/hash.cc util/log.cc util/parse.cc util/progress.cc util/version.cc)
+  util/atomic_file.cc util/hash.cc util/log.cc util/parallel.cc util/parse.cc util/progress.cc
+  util/version.cc)
 target_include_directories(df3d_util PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(df3d_util PRIVATE DF3D_VERSION="${PROJECT_VERSION}")
 target_link_libraries(df3d_util PUBLIC fmt::fmt Threads::Threads PRIVATE spdlog::spdlog df3d_warnings)
@@ -34,6 +35,13 @@ target_link_libraries(df3d_io
   PRIVATE df3d_warnings tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           opencv_imgcodecs opencv_imgproc opencv_videoio)
 
+# --- synth: synthetic fly, behaviours, renderer (tests, demos, benchmarks) ------
+add_library(df3d_synth STATIC
+  synth/behaviour.cc synth/detections.cc synth/fly.cc synth/render.cc synth/scene.cc synth/synth.cc)
+target_link_libraries(df3d_synth
+  PUBLIC df3d_io
+  PRIVATE df3d_warnings spdlog::spdlog opencv_imgproc opencv_imgcodecs opencv_videoio)
+
 # --- pose2d: the only module that sees libtorch ----------------------------------
 if(DF3D_WITH_TORCH)
   add_library(df3d_pose2d STATIC pose2d/torch_info.cc)
@@ -42,8 +50,9 @@ if(DF3D_WITH_TORCH)
 endif()
 
 # --- cli: one function per subcommand; main.cc only dispatches ------------------
-add_library(df3d_cli STATIC cli/cli.cc cli/config_command.cc cli/info_command.cc cli/version.cc)
-target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_warnings CLI11::CLI11 spdlog::spdlog)
+add_library(df3d_cli STATIC cli/cli.cc cli/config_command.cc cli/info_command.cc cli/synth_command.cc
+  cli/version.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
 if(DF3D_WITH_TORCH)
   target_link_libraries(df3d_cli PRIVATE df3d_pose2d)
   target_compile_definitions(df3d_cli PRIVATE DF3D_WITH_TORCH=1)

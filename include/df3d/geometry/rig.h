@@ -36,6 +36,10 @@ struct Rig {
   // Nominal intrinsics, for calibrations started from the rig description.
   double focal_length_px = 0.0;
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
+  // Which way the animal faces and where its right side (the R joints) is, as yaw angles of the
+  // ring (degrees, same convention as the cameras' yaw_deg); NaN if not given.
+  double animal_forward_yaw_deg = 0.0;
+  double animal_right_yaw_deg = 0.0;
   // Cameras, ids ascending.
   std::vector<RigCamera> cameras;
 

@@ -1,0 +1,96 @@
+// A kinematic Drosophila: body, head, abdomen and six legs with a real fly's proportions.
+//
+// Body frame: x forward, y toward the fly's right side (the side of the R joints), z up;
+// millimetres, origin at the centre of the thorax.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace df3d::synth {
+
+// Legs in skeleton order.
+enum Leg { kRF = 0, kRM, kRH, kLF, kLM, kLH, kNumLegs };
+
+// Joint angles of one leg, degrees. The leg lies in a vertical plane turned about the body's
+// vertical axis by `yaw`; the other angles are in that plane.
+struct LegAngles {
+  double yaw = 0.0;      // protraction (+, towards the head) about the vertical axis
+  double coxa = -60.0;   // coxa's elevation from horizontal (negative: pointing down)
+  double femur = 80.0;   // coxa-femur flexion
+  double tibia = -95.0;  // femur-tibia flexion
+  double tarsus = 25.0;  // tibia-tarsus flexion
+};
+
+struct FlyPose {
+  std::array<LegAngles, kNumLegs> legs;
+  double head_pitch = 0.0;     // degrees, nose down positive
+  double head_yaw = 0.0;       // degrees, towards the right side positive
+  double abdomen_pitch = 0.0;  // degrees, tip down positive
+};
+
+// A fly standing on the ball.
+FlyPose StandingPose();
+
+// What the renderer draws: ellipsoids and capsules in the body frame.
+enum class Part { kThorax, kHead, kEye, kAbdomen, kLeg, kAntenna };
+
+struct Ellipsoid {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d axes;  // columns: the three semi-axes
+  Part part;
+  double albedo;  // 0..1 brightness under the rig's infrared light
+};
+
+struct Capsule {
+  Eigen::Vector3d a, b;
+  double radius;
+  Part part;
+  double albedo;
+};
+
+struct FlyGeometry {
+  std::vector<Ellipsoid> ellipsoids;
+  std::vector<Capsule> capsules;
+};
+
+// Sizes of one fly, millimetres.
+struct FlyDimensions {
+  double scale = 1.0;  // overall size relative to an average female
+  // Per leg (F, M, H): coxa, femur, tibia, tarsus lengths.
+  std::array<std::array<double, 4>, 3> segments = {{{0.35, 0.62, 0.55, 0.62},
+                                                    {0.25, 0.70, 0.66, 0.68},
+                                                    {0.30, 0.76, 0.72, 0.72}}};
+  // Body-coxa attachment of the right leg of each pair (the left is its mirror image).
+  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.30, 0.14, -0.26),
+                                                Eigen::Vector3d(0.08, 0.20, -0.30),
+                                                Eigen::Vector3d(-0.12, 0.17, -0.30)};
+  // Base direction of each leg pair's plane, degrees from lateral towards the head.
+  std::array<double, 3> base_yaw = {45.0, 0.0, -40.0};
+};
+
+class FlyModel {
+ public:
+  // An average fly with a few % of variation between seeds, left and right mirror images.
+  explicit FlyModel(std::uint64_t seed);
+
+  const FlyDimensions& dimensions() const { return dimensions_; }
+
+  // The 38 keypoints of DeepFly3D's skeleton, by name (see configs/skeleton_fly.toml).
+  std::vector<std::pair<std::string, Eigen::Vector3d>> Keypoints(const FlyPose& pose) const;
+  // Where the legs' joints are: per leg, body_coxa .. tarsus_tip.
+  std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> LegJoints(const FlyPose& pose) const;
+  FlyGeometry Geometry(const FlyPose& pose) const;
+
+  // Height (body z) of the top of the ball: where the standing fly's tarsi rest.
+  double ground_height() const { return ground_height_; }
+
+ private:
+  FlyDimensions dimensions_;
+  double ground_height_ = 0.0;
+};
+
+}  // namespace df3d::synth

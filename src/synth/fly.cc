@@ -1,0 +1,145 @@
+#include "df3d/synth/fly.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+namespace df3d::synth {
+namespace {
+
+constexpr double kDegree = M_PI / 180.0;
+constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", "LH"};
+constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia",
+                                                    "tibia_tarsus", "tarsus_tip"};
+// Segment radii (coxa, femur, tibia, tarsus), millimetres.
+constexpr std::array<double, 4> kRadii = {0.075, 0.058, 0.042, 0.028};
+
+Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
+  return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
+}
+
+// Head and abdomen pivots, body frame.
+const Eigen::Vector3d kNeck(0.60, 0.0, 0.05);
+const Eigen::Vector3d kWaist(-0.35, 0.0, 0.0);
+
+// Body parts that both the keypoints and the geometry need, in the body frame.
+Eigen::Matrix3d HeadRotation(const FlyPose& pose) {
+  return Rotation(Eigen::Vector3d::UnitZ(), -pose.head_yaw) * Rotation(Eigen::Vector3d::UnitY(), pose.head_pitch);
+}
+
+// A point of the head given in head coordinates (origin at the neck, scaled).
+Eigen::Vector3d OnHead(const FlyPose& pose, double scale, const Eigen::Vector3d& p) {
+  return kNeck * scale + HeadRotation(pose) * (p * scale);
+}
+
+Ellipsoid Abdomen(const FlyPose& pose, double scale) {
+  const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pose.abdomen_pitch);
+  const Eigen::Vector3d centre = kWaist * scale + turn * (Eigen::Vector3d(-0.45, 0.0, -0.04) * scale);
+  const Eigen::Matrix3d size = Eigen::Vector3d(0.95 * scale, 0.45 * scale, 0.42 * scale).asDiagonal();
+  const Eigen::Matrix3d axes = turn * Rotation(Eigen::Vector3d::UnitY(), 8.0) * size;
+  return {centre, axes, Part::kAbdomen, 0.90};
+}
+
+// The antenna's base and tip, head coordinates; y = +1 right, -1 left.
+Eigen::Vector3d AntennaBase(double y) { return {0.28, 0.06 * y, 0.05}; }
+Eigen::Vector3d AntennaTip(double y) { return {0.31, 0.07 * y, 0.10}; }
+
+}  // namespace
+
+FlyPose StandingPose() {
+  FlyPose pose;
+  const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -50.0, 70.0, -95.0, 55.0},
+                                          LegAngles{0.0, -55.0, 85.0, -100.0, 50.0},
+                                          LegAngles{0.0, -65.0, 95.0, -95.0, 45.0}};
+  for (int leg = 0; leg < kNumLegs; ++leg) pose.legs[leg] = pairs[leg % 3];
+  return pose;
+}
+
+FlyModel::FlyModel(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  dimensions_.scale = 1.0 + 0.03 * std::clamp(normal(rng), -2.0, 2.0);
+  for (auto& pair : dimensions_.segments) {
+    for (auto& length : pair) length *= dimensions_.scale * (1.0 + 0.02 * std::clamp(normal(rng), -2.0, 2.0));
+  }
+  for (auto& attachment : dimensions_.attachments) attachment *= dimensions_.scale;
+  // The ball touches the tarsus tips of the middle legs standing.
+  const auto joints = LegJoints(StandingPose());
+  ground_height_ = joints[kRM][4].z();
+}
+
+std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> FlyModel::LegJoints(const FlyPose& pose) const {
+  std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> legs;
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const int pair = leg % 3;
+    const double side = leg < 3 ? 1.0 : -1.0;  // right: +y
+    const LegAngles& a = pose.legs[leg];
+    Eigen::Vector3d attachment = dimensions_.attachments[pair];
+    attachment.y() *= side;
+    // Outward horizontal direction of the leg plane, turned towards the head by base + yaw.
+    const double yaw = (dimensions_.base_yaw[pair] + a.yaw) * kDegree;
+    const Eigen::Vector3d out(std::sin(yaw), side * std::cos(yaw), 0.0);
+    const Eigen::Vector3d up(0.0, 0.0, 1.0);
+    const std::array<double, 4> flex = {a.coxa, a.femur, a.tibia, a.tarsus};
+    legs[leg][0] = attachment;
+    double elevation = 0.0;
+    for (int s = 0; s < 4; ++s) {
+      elevation += flex[s] * kDegree;
+      const Eigen::Vector3d direction = std::cos(elevation) * out + std::sin(elevation) * up;
+      legs[leg][s + 1] = legs[leg][s] + dimensions_.segments[pair][s] * direction;
+    }
+  }
+  return legs;
+}
+
+std::vector<std::pair<std::string, Eigen::Vector3d>> FlyModel::Keypoints(const FlyPose& pose) const {
+  std::vector<std::pair<std::string, Eigen::Vector3d>> points;
+  const auto legs = LegJoints(pose);
+  const double s = dimensions_.scale;
+  const Ellipsoid abdomen = Abdomen(pose, s);
+  for (int side = 0; side < 2; ++side) {
+    const double y = side == 0 ? 1.0 : -1.0;
+    const std::string prefix = side == 0 ? "R" : "L";
+    for (int leg = 0; leg < 3; ++leg) {
+      for (int j = 0; j < 5; ++j) {
+        points.emplace_back(std::string(kLegNames[side * 3 + leg]) + "_" + kJointNames[j], legs[side * 3 + leg][j]);
+      }
+    }
+    points.emplace_back(prefix + "_antenna", OnHead(pose, s, AntennaTip(y)));
+    // Stripes: on the abdomen's surface, 35 degrees above its side, from front to back.
+    for (int k = 1; k <= 3; ++k) {
+      const double u = 0.75 - 0.5 * k;
+      const double ring = std::sqrt(1.0 - u * u);
+      const Eigen::Vector3d unit(u, y * ring * std::cos(35.0 * kDegree), ring * std::sin(35.0 * kDegree));
+      points.emplace_back(prefix + "_stripe_" + std::to_string(k), abdomen.centre + abdomen.axes * unit);
+    }
+  }
+  return points;
+}
+
+FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
+  FlyGeometry g;
+  const double s = dimensions_.scale;
+  const auto diagonal = [s](double a, double b, double c) -> Eigen::Matrix3d {
+    return Eigen::Vector3d(a * s, b * s, c * s).asDiagonal();
+  };
+  g.ellipsoids.push_back({Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.92});
+  const Eigen::Matrix3d head = HeadRotation(pose);
+  const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
+  g.ellipsoids.push_back({on_head({0.17, 0.0, 0.0}), head * diagonal(0.19, 0.33, 0.27), Part::kHead, 0.88});
+  for (const double y : {1.0, -1.0}) {
+    g.ellipsoids.push_back({on_head({0.16, 0.17 * y, 0.02}), head * diagonal(0.12, 0.11, 0.18), Part::kEye, 0.72});
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.85});
+  }
+  const Ellipsoid abdomen = Abdomen(pose, s);
+  g.ellipsoids.push_back(abdomen);
+  const auto legs = LegJoints(pose);
+  for (const auto& leg : legs) {
+    for (int seg = 0; seg < 4; ++seg) {
+      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.90 : 0.82});
+    }
+  }
+  return g;
+}
+
+}  // namespace df3d::synth

@@ -1,0 +1,235 @@
+#include "df3d/synth/render.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace df3d::synth {
+namespace {
+
+constexpr float kBackground = 0.035f;
+
+// Smooth value noise in [0, 1] on a lattice of unit spacing, from a hash of lattice points.
+double Hash(int x, int y, int z) {
+  std::uint32_t h = static_cast<std::uint32_t>(x) * 374761393u + static_cast<std::uint32_t>(y) * 668265263u +
+                    static_cast<std::uint32_t>(z) * 2147483647u;
+  h = (h ^ (h >> 13)) * 1274126177u;
+  return ((h ^ (h >> 16)) & 0xffffff) / static_cast<double>(0xffffff);
+}
+
+double ValueNoise(const Eigen::Vector3d& p) {
+  const Eigen::Vector3d f = p.array().floor();
+  const Eigen::Vector3d t = p - f;
+  const int x = static_cast<int>(f.x()), y = static_cast<int>(f.y()), z = static_cast<int>(f.z());
+  const auto lerp = [](double a, double b, double w) { return a + (b - a) * w * w * (3.0 - 2.0 * w); };
+  const double x00 = lerp(Hash(x, y, z), Hash(x + 1, y, z), t.x());
+  const double x10 = lerp(Hash(x, y + 1, z), Hash(x + 1, y + 1, z), t.x());
+  const double x01 = lerp(Hash(x, y, z + 1), Hash(x + 1, y, z + 1), t.x());
+  const double x11 = lerp(Hash(x, y + 1, z + 1), Hash(x + 1, y + 1, z + 1), t.x());
+  return lerp(lerp(x00, x10, t.y()), lerp(x01, x11, t.y()), t.z());
+}
+
+// Primitives in camera coordinates, with what shading needs.
+struct CamEllipsoid {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d inverse;  // maps a point to the unit sphere's coordinates
+  Part part;
+  double albedo;
+};
+
+struct CamCapsule {
+  Eigen::Vector3d a, b;
+  double radius;
+  double albedo;
+};
+
+struct Hit {
+  double depth = std::numeric_limits<double>::infinity();
+  double shade = 0.0;
+};
+
+// Nearest t > 0 with |inverse (t d - c)| = 1, or -1.
+double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
+  const Eigen::Vector3d md = e.inverse * d;
+  const Eigen::Vector3d mc = e.inverse * e.centre;
+  const double a = md.squaredNorm(), b = -2.0 * md.dot(mc), c = mc.squaredNorm() - 1.0;
+  const double disc = b * b - 4.0 * a * c;
+  if (disc < 0.0) return -1.0;
+  const double t = (-b - std::sqrt(disc)) / (2.0 * a);
+  *unit = t * md - mc;
+  return t;
+}
+
+// Ray (origin 0, unit direction d) against a capsule; distance along d or -1.
+double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
+  const Eigen::Vector3d ba = cap.b - cap.a, oa = -cap.a;
+  const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa), oaoa = oa.dot(oa);
+  const double r2 = cap.radius * cap.radius;
+  const double a = baba - bard * bard, b = baba * rdoa - baoa * bard, c = baba * oaoa - baoa * baoa - r2 * baba;
+  double h = b * b - a * c;
+  if (h < 0.0) return -1.0;
+  double t = (-b - std::sqrt(h)) / a;
+  const double y = baoa + t * bard;
+  if (y > 0.0 && y < baba) {
+    const Eigen::Vector3d p = t * d;
+    *normal = (p - cap.a - ba * (y / baba)).normalized();
+    return t;
+  }
+  // One of the end caps.
+  const Eigen::Vector3d oc = y <= 0.0 ? oa : Eigen::Vector3d(-cap.b);
+  const double bb = d.dot(oc), cc = oc.dot(oc) - r2;
+  h = bb * bb - cc;
+  if (h < 0.0) return -1.0;
+  t = -bb - std::sqrt(h);
+  *normal = (t * d + oc).normalized();
+  return t;
+}
+
+// Pixel rectangle covered by a sphere (camera coordinates), clipped to the image.
+cv::Rect Footprint(const Camera& camera, const Eigen::Vector3d& centre, double radius) {
+  if (centre.z() - radius <= 1e-6) return {};
+  const double fx = camera.intrinsics[0], fy = camera.intrinsics[1];
+  const double near = centre.z() - radius;
+  const double u = fx * centre.x() / centre.z() + camera.intrinsics[2];
+  const double v = fy * centre.y() / centre.z() + camera.intrinsics[3];
+  const double ru = fx * (radius + std::abs(centre.x()) * radius / near) / near + 2.0;
+  const double rv = fy * (radius + std::abs(centre.y()) * radius / near) / near + 2.0;
+  const int x0 = std::max(0, static_cast<int>(std::floor(u - ru)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(v - rv)));
+  const int x1 = std::min(camera.width, static_cast<int>(std::ceil(u + ru)) + 1);
+  const int y1 = std::min(camera.height, static_cast<int>(std::ceil(v + rv)) + 1);
+  if (x1 <= x0 || y1 <= y0) return {};
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view, const Eigen::Vector3d& up) {
+  // Diffuse infrared light from the cameras' side and from above, and a translucent glow.
+  const double facing = std::abs(normal.dot(view));
+  const double top = std::max(0.0, normal.dot(up));
+  return albedo * (0.50 + 0.35 * facing + 0.15 * top);
+}
+
+}  // namespace
+
+View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& options, std::uint64_t seed) {
+  const int width = camera.width, height = camera.height;
+  cv::Mat shade(height, width, CV_32FC1, cv::Scalar(kBackground));
+  cv::Mat depth(height, width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const Eigen::Vector3d up_cam = rotation * scene.up;
+  const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
+  const auto ray = [&](int x, int y) {
+    return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
+                           (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
+  };
+
+  // The tether holder: a grey, glossy bar above the fly, filling the image above its edge.
+  const Eigen::Vector2d edge = camera.Project(scene.holder_edge);
+  for (int y = 0; y < std::min(height, static_cast<int>(edge.y())); ++y) {
+    float* row = shade.ptr<float>(y);
+    const double below_edge = edge.y() - y;
+    for (int x = 0; x < width; ++x) {
+      const double streak = std::exp(-std::pow((below_edge - 14.0) / 5.0, 2)) *
+                            (0.5 + 0.5 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, seed % 7)));
+      row[x] = static_cast<float>(0.30 + 0.12 * ValueNoise(Eigen::Vector3d(x / 90.0, y / 40.0, 1.5)) +
+                                  0.45 * streak);
+    }
+  }
+
+  const auto write = [&](int x, int y, double z, double value) {
+    float& d = depth.at<float>(y, x);
+    if (z < d) {
+      d = static_cast<float>(z);
+      shade.at<float>(y, x) = static_cast<float>(value);
+    }
+  };
+
+  // The ball: a sphere with a speckled foam texture.
+  {
+    const Eigen::Vector3d centre = to_camera(scene.ball_centre);
+    const double r = scene.ball_radius;
+    const cv::Rect box = Footprint(camera, centre, r) & cv::Rect(0, 0, width, height);
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const Eigen::Vector3d d = ray(x, y);
+        const double a = d.squaredNorm(), b = -2.0 * d.dot(centre), c = centre.squaredNorm() - r * r;
+        const double disc = b * b - 4.0 * a * c;
+        if (disc < 0.0) continue;
+        const double t = (-b - std::sqrt(disc)) / (2.0 * a);
+        const Eigen::Vector3d p = t * d;
+        const Eigen::Vector3d n = (p - centre) / r;
+        const Eigen::Vector3d world = rotation.transpose() * (p - camera.translation);
+        const double speckle = 0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012);
+        const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
+        write(x, y, p.z(), 0.70 * light * (0.80 + 0.35 * speckle));
+      }
+    }
+  }
+
+  for (const Ellipsoid& e : scene.fly.ellipsoids) {
+    const CamEllipsoid ce{to_camera(e.centre), (rotation * e.axes).inverse(), e.part, e.albedo};
+    const double radius = e.axes.colwise().norm().maxCoeff();
+    const cv::Rect box = Footprint(camera, ce.centre, radius);
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const Eigen::Vector3d d = ray(x, y);
+        Eigen::Vector3d unit;
+        const double t = IntersectEllipsoid(ce, d, &unit);
+        if (t <= 0.0 || t * d.z() >= depth.at<float>(y, x)) continue;
+        const Eigen::Vector3d normal = (ce.inverse.transpose() * unit).normalized();
+        double albedo = ce.albedo;
+        if (e.part == Part::kAbdomen) {
+          // Dark tergite bands across the back and sides, fading towards the belly.
+          const double along = 0.5 * (1.0 - unit.x());  // 0 at the front, 1 at the tip
+          const double band = along * 5.2 - std::floor(along * 5.2);
+          const Eigen::Vector3d up_local = (ce.inverse * up_cam).normalized();
+          const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
+          if (along > 0.12 && band > 0.55) albedo *= 1.0 - 0.42 * dorsal;
+        }
+        const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
+        const double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
+        write(x, y, t * d.z(), Shade(albedo, normal, -d.normalized(), up_cam) * hair);
+      }
+    }
+  }
+
+  for (const Capsule& c : scene.fly.capsules) {
+    const CamCapsule cc{to_camera(c.a), to_camera(c.b), c.radius, c.albedo};
+    const Eigen::Vector3d mid = 0.5 * (cc.a + cc.b);
+    const cv::Rect box = Footprint(camera, mid, 0.5 * (cc.b - cc.a).norm() + c.radius);
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const Eigen::Vector3d d = ray(x, y);
+        const Eigen::Vector3d unit_d = d.normalized();
+        Eigen::Vector3d normal;
+        const double t = IntersectCapsule(cc, unit_d, &normal);
+        if (t <= 0.0) continue;
+        write(x, y, t * unit_d.z(), Shade(cc.albedo, normal, -unit_d, up_cam));
+      }
+    }
+  }
+
+  View view;
+  if (options.blur_sigma_px > 0.0) cv::GaussianBlur(shade, shade, cv::Size(0, 0), options.blur_sigma_px);
+  cv::Mat noise(height, width, CV_32FC1);
+  cv::RNG rng(seed * 0x9E3779B97F4A7C15ULL + 1);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, options.noise_sigma / 255.0);
+  cv::Mat noisy = shade + noise;
+  noisy.convertTo(view.image, CV_8UC1, 255.0);
+  view.depth = depth;
+  return view;
+}
+
+bool IsVisible(const Camera& camera, const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance) {
+  const Eigen::Vector3d p = camera.WorldToCamera(point);
+  if (p.z() <= 0.0) return false;
+  const Eigen::Vector2d pixel = camera.Project(point);
+  const int x = static_cast<int>(std::lround(pixel.x())), y = static_cast<int>(std::lround(pixel.y()));
+  if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) return false;
+  return depth.at<float>(y, x) >= p.z() - tolerance;
+}
+
+}  // namespace df3d::synth
