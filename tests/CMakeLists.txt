@@ -19,3 +19,6 @@ df3d_test(cli cli LIBS df3d_cli)
 add_test(NAME cli.df3d_info_on_sample
          COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/df3d_info_test.sh $<TARGET_FILE:df3d> ${DF3D_SAMPLE_DIR})
 set_tests_properties(cli.df3d_info_on_sample PROPERTIES SKIP_RETURN_CODE 77)
+
+df3d_test(synth behaviour LIBS df3d_synth)
+df3d_test(synth synth LIBS df3d_synth opencv_imgcodecs)

@@ -110,7 +110,8 @@ Rig ParseRig(const ConfigText& config) {
     rig.principal_point = {0.5 * (rig.image_width - 1), 0.5 * (rig.image_height - 1)};
   }
   const double unknown = std::nan("");
-  rig.animal_forward_yaw_deg = toml.Has("animal_forward_yaw_deg") ? toml.Double("animal_forward_yaw_deg") : unknown;
+  rig.animal_forward_yaw_deg =
+      toml.Has("animal_forward_yaw_deg") ? toml.Double("animal_forward_yaw_deg") : unknown;
   rig.animal_right_yaw_deg = toml.Has("animal_right_yaw_deg") ? toml.Double("animal_right_yaw_deg") : unknown;
   std::set<int> ids;
   for (const auto& camera_table : toml.TableArray("camera")) {

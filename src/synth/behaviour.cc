@@ -19,7 +19,7 @@ double SmoothStep(double x) {
 // Tripod gait: RF, LM, RH in phase; LF, RM, LH half a cycle later. `direction` +1 forward.
 FlyPose Walk(double t, double frequency, double direction) {
   FlyPose pose;
-  constexpr double kDuty = 0.6;                              // fraction of the cycle in stance
+  constexpr double kDuty = 0.6;                                 // fraction of the cycle in stance
   constexpr std::array<double, 3> kSwing = {20.0, 16.0, 16.0};  // yaw amplitude per pair
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const int pair = leg % 3;
@@ -52,11 +52,11 @@ FlyPose Groom(double t, double frequency) {
   for (const int leg : {static_cast<int>(kRF), static_cast<int>(kLF)}) {
     const double phase = 2.0 * M_PI * frequency * t + (leg == kRF ? 0.0 : M_PI);
     LegAngles& a = pose.legs[leg];
-    a.yaw = 55.0 + 8.0 * std::sin(phase);
-    a.coxa = -5.0;
-    a.femur = 65.0 + 10.0 * std::sin(phase);
-    a.tibia = -125.0 + 28.0 * std::sin(phase + 0.6);
-    a.tarsus = 25.0 + 10.0 * std::sin(phase + 1.2);
+    a.yaw = 40.0 + 5.0 * std::sin(phase);  // the leg plane turned to point ahead
+    a.coxa = 10.0;
+    a.femur = 80.0 + 8.0 * std::sin(phase);  // femur raised in front of the head
+    a.tibia = -140.0 + 25.0 * std::sin(phase + 0.6);
+    a.tarsus = -30.0 + 15.0 * std::sin(phase + 1.2);
   }
   pose.head_pitch = 12.0 + 4.0 * std::sin(2.0 * M_PI * frequency * t);
   return pose;
@@ -196,7 +196,8 @@ std::vector<FlyPose> GeneratePoses(const std::vector<Bout>& bouts, double fps, s
 
 std::vector<FrameLabel> LabelFrames(const std::vector<Bout>& bouts) {
   std::vector<FrameLabel> labels;
-  for (const auto& bout : bouts) labels.insert(labels.end(), bout.num_frames, {bout.behaviour, bout.stimulation});
+  for (const auto& bout : bouts)
+    labels.insert(labels.end(), bout.num_frames, {bout.behaviour, bout.stimulation});
   return labels;
 }
 

@@ -66,7 +66,8 @@ std::vector<Detection2D> NoisyDetections(const Truth2D& truth, const Rig& rig, c
         } else {
           xy += options.noise_px * Eigen::Vector2d(normal(rng), normal(rng));
         }
-        if (xy.x() < 0 || xy.y() < 0 || xy.x() > rig.image_width - 1 || xy.y() > rig.image_height - 1) continue;
+        if (xy.x() < 0 || xy.y() < 0 || xy.x() > rig.image_width - 1 || xy.y() > rig.image_height - 1)
+          continue;
         rows.push_back({f, rig.cameras[c].id, j, xy.x(), xy.y(), score});
       }
     }
@@ -103,7 +104,8 @@ Candidates MakeCandidates(const Truth2D& truth, const Rig& rig, const Skeleton& 
         // distal joints a smear half way up the segment.
         const auto add = [&](int joint, double low, double high) {
           if (joint < 0 || joint == j) return;
-          const Eigen::Vector2d xy = truth.pixel[truth.Index(f, c, joint)] + Eigen::Vector2d(normal(rng), normal(rng));
+          const Eigen::Vector2d xy =
+              truth.pixel[truth.Index(f, c, joint)] + Eigen::Vector2d(normal(rng), normal(rng));
           peaks.push_back({xy, top * (low + (high - low) * uniform(rng))});
         };
         add(skeleton.mirror()[j], 0.1, 0.5);
@@ -111,7 +113,8 @@ Candidates MakeCandidates(const Truth2D& truth, const Rig& rig, const Skeleton& 
         const int position = leg_position[j];
         if (position >= 3) {
           const Eigen::Vector2d smear = 0.5 * (truth.pixel[i] + truth.pixel[truth.Index(f, c, j - 1)]);
-          peaks.push_back({smear + Eigen::Vector2d(normal(rng), normal(rng)), top * (0.2 + 0.4 * uniform(rng))});
+          peaks.push_back(
+              {smear + Eigen::Vector2d(normal(rng), normal(rng)), top * (0.2 + 0.4 * uniform(rng))});
         }
         const double wrong = position >= 3   ? options.distal_wrong_rate
                              : position == 2 ? options.middle_wrong_rate
@@ -126,7 +129,8 @@ Candidates MakeCandidates(const Truth2D& truth, const Rig& rig, const Skeleton& 
           peaks.push_back({xy, 0.01 + 0.07 * uniform(rng)});
         }
         std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.value > b.value; });
-        float* out_peaks = &out.values[((static_cast<std::size_t>(c) * truth.frames + f) * truth.joints + j) * k_max * 3];
+        float* out_peaks =
+            &out.values[((static_cast<std::size_t>(c) * truth.frames + f) * truth.joints + j) * k_max * 3];
         int written = 0;
         for (const Peak& peak : peaks) {
           if (written == k_max) break;
@@ -156,7 +160,8 @@ std::vector<Detection2D> ArgmaxDetections(const Candidates& candidates, const Ri
       for (std::size_t j = 0; j < joints; ++j) {
         const float* peak = &candidates.values[((c * frames + f) * joints + j) * k * 3];
         if (std::isnan(peak[0])) continue;
-        rows.push_back({static_cast<int>(f), rig.cameras[c].id, static_cast<int>(j), peak[0], peak[1], peak[2]});
+        rows.push_back(
+            {static_cast<int>(f), rig.cameras[c].id, static_cast<int>(j), peak[0], peak[1], peak[2]});
       }
     }
   }

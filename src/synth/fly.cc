@@ -9,10 +9,10 @@ namespace {
 
 constexpr double kDegree = M_PI / 180.0;
 constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", "LH"};
-constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia",
-                                                    "tibia_tarsus", "tarsus_tip"};
+constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus",
+                                                    "tarsus_tip"};
 // Segment radii (coxa, femur, tibia, tarsus), millimetres.
-constexpr std::array<double, 4> kRadii = {0.075, 0.058, 0.042, 0.028};
+constexpr std::array<double, 4> kRadii = {0.055, 0.040, 0.028, 0.020};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
@@ -24,7 +24,8 @@ const Eigen::Vector3d kWaist(-0.35, 0.0, 0.0);
 
 // Body parts that both the keypoints and the geometry need, in the body frame.
 Eigen::Matrix3d HeadRotation(const FlyPose& pose) {
-  return Rotation(Eigen::Vector3d::UnitZ(), -pose.head_yaw) * Rotation(Eigen::Vector3d::UnitY(), pose.head_pitch);
+  return Rotation(Eigen::Vector3d::UnitZ(), -pose.head_yaw) *
+         Rotation(Eigen::Vector3d::UnitY(), pose.head_pitch);
 }
 
 // A point of the head given in head coordinates (origin at the neck, scaled).
@@ -58,11 +59,12 @@ FlyPose StandingPose() {
 FlyModel::FlyModel(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
-  dimensions_.scale = 1.0 + 0.03 * std::clamp(normal(rng), -2.0, 2.0);
+  const double variation = 1.0 + 0.03 * std::clamp(normal(rng), -2.0, 2.0);
+  dimensions_.scale *= variation;
   for (auto& pair : dimensions_.segments) {
-    for (auto& length : pair) length *= dimensions_.scale * (1.0 + 0.02 * std::clamp(normal(rng), -2.0, 2.0));
+    for (auto& length : pair) length *= variation * (1.0 + 0.02 * std::clamp(normal(rng), -2.0, 2.0));
   }
-  for (auto& attachment : dimensions_.attachments) attachment *= dimensions_.scale;
+  for (auto& attachment : dimensions_.attachments) attachment *= variation;
   // The ball touches the tarsus tips of the middle legs standing.
   const auto joints = LegJoints(StandingPose());
   ground_height_ = joints[kRM][4].z();
@@ -102,7 +104,8 @@ std::vector<std::pair<std::string, Eigen::Vector3d>> FlyModel::Keypoints(const F
     const std::string prefix = side == 0 ? "R" : "L";
     for (int leg = 0; leg < 3; ++leg) {
       for (int j = 0; j < 5; ++j) {
-        points.emplace_back(std::string(kLegNames[side * 3 + leg]) + "_" + kJointNames[j], legs[side * 3 + leg][j]);
+        points.emplace_back(std::string(kLegNames[side * 3 + leg]) + "_" + kJointNames[j],
+                            legs[side * 3 + leg][j]);
       }
     }
     points.emplace_back(prefix + "_antenna", OnHead(pose, s, AntennaTip(y)));
@@ -123,12 +126,14 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const auto diagonal = [s](double a, double b, double c) -> Eigen::Matrix3d {
     return Eigen::Vector3d(a * s, b * s, c * s).asDiagonal();
   };
-  g.ellipsoids.push_back({Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.92});
+  g.ellipsoids.push_back(
+      {Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.92});
   const Eigen::Matrix3d head = HeadRotation(pose);
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
   g.ellipsoids.push_back({on_head({0.17, 0.0, 0.0}), head * diagonal(0.19, 0.33, 0.27), Part::kHead, 0.88});
   for (const double y : {1.0, -1.0}) {
-    g.ellipsoids.push_back({on_head({0.16, 0.17 * y, 0.02}), head * diagonal(0.12, 0.11, 0.18), Part::kEye, 0.72});
+    g.ellipsoids.push_back(
+        {on_head({0.16, 0.17 * y, 0.02}), head * diagonal(0.12, 0.11, 0.18), Part::kEye, 0.72});
     g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.85});
   }
   const Ellipsoid abdomen = Abdomen(pose, s);

@@ -68,7 +68,8 @@ double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, Eigen::
   const Eigen::Vector3d ba = cap.b - cap.a, oa = -cap.a;
   const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa), oaoa = oa.dot(oa);
   const double r2 = cap.radius * cap.radius;
-  const double a = baba - bard * bard, b = baba * rdoa - baoa * bard, c = baba * oaoa - baoa * baoa - r2 * baba;
+  const double a = baba - bard * bard, b = baba * rdoa - baoa * bard,
+               c = baba * oaoa - baoa * baoa - r2 * baba;
   double h = b * b - a * c;
   if (h < 0.0) return -1.0;
   double t = (-b - std::sqrt(h)) / a;
@@ -105,21 +106,18 @@ cv::Rect Footprint(const Camera& camera, const Eigen::Vector3d& centre, double r
   return {x0, y0, x1 - x0, y1 - y0};
 }
 
-double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view, const Eigen::Vector3d& up) {
+double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view,
+             const Eigen::Vector3d& up) {
   // Diffuse infrared light from the cameras' side and from above, and a translucent glow.
   const double facing = std::abs(normal.dot(view));
   const double top = std::max(0.0, normal.dot(up));
   return albedo * (0.50 + 0.35 * facing + 0.15 * top);
 }
 
-}  // namespace
-
-View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& options, std::uint64_t seed) {
+// Draws what does not move: the tether holder and the ball.
+void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
   const int width = camera.width, height = camera.height;
-  cv::Mat shade(height, width, CV_32FC1, cv::Scalar(kBackground));
-  cv::Mat depth(height, width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
-  const Eigen::Vector3d up_cam = rotation * scene.up;
   const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
   const auto ray = [&](int x, int y) {
     return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
@@ -133,7 +131,7 @@ View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& o
     const double below_edge = edge.y() - y;
     for (int x = 0; x < width; ++x) {
       const double streak = std::exp(-std::pow((below_edge - 14.0) / 5.0, 2)) *
-                            (0.5 + 0.5 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, seed % 7)));
+                            (0.5 + 0.5 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)));
       row[x] = static_cast<float>(0.30 + 0.12 * ValueNoise(Eigen::Vector3d(x / 90.0, y / 40.0, 1.5)) +
                                   0.45 * streak);
     }
@@ -164,12 +162,31 @@ View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& o
         const Eigen::Vector3d world = rotation.transpose() * (p - camera.translation);
         const double speckle = 0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012);
         const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
-        write(x, y, p.z(), 0.70 * light * (0.80 + 0.35 * speckle));
+        write(x, y, p.z(), 0.85 * light * (0.80 + 0.35 * speckle));
       }
     }
   }
+}
 
-  for (const Ellipsoid& e : scene.fly.ellipsoids) {
+// Draws the fly over what is there, nearest surface first.
+void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, cv::Mat& shade,
+             cv::Mat& depth) {
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const Eigen::Vector3d up_cam = rotation * up;
+  const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
+  const auto ray = [&](int x, int y) {
+    return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
+                           (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
+  };
+  const auto write = [&](int x, int y, double z, double value) {
+    float& d = depth.at<float>(y, x);
+    if (z < d) {
+      d = static_cast<float>(z);
+      shade.at<float>(y, x) = static_cast<float>(value);
+    }
+  };
+
+  for (const Ellipsoid& e : fly.ellipsoids) {
     const CamEllipsoid ce{to_camera(e.centre), (rotation * e.axes).inverse(), e.part, e.albedo};
     const double radius = e.axes.colwise().norm().maxCoeff();
     const cv::Rect box = Footprint(camera, ce.centre, radius);
@@ -196,10 +213,9 @@ View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& o
     }
   }
 
-  for (const Capsule& c : scene.fly.capsules) {
+  for (const Capsule& c : fly.capsules) {
     const CamCapsule cc{to_camera(c.a), to_camera(c.b), c.radius, c.albedo};
-    const Eigen::Vector3d mid = 0.5 * (cc.a + cc.b);
-    const cv::Rect box = Footprint(camera, mid, 0.5 * (cc.b - cc.a).norm() + c.radius);
+    const cv::Rect box = Footprint(camera, cc.a, c.radius) | Footprint(camera, cc.b, c.radius);
     for (int y = box.y; y < box.y + box.height; ++y) {
       for (int x = box.x; x < box.x + box.width; ++x) {
         const Eigen::Vector3d d = ray(x, y);
@@ -211,16 +227,40 @@ View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& o
       }
     }
   }
+}
 
-  View view;
-  if (options.blur_sigma_px > 0.0) cv::GaussianBlur(shade, shade, cv::Size(0, 0), options.blur_sigma_px);
-  cv::Mat noise(height, width, CV_32FC1);
+}  // namespace
+
+CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const RenderOptions& options)
+    : camera_(camera), up_(scene.up), options_(options) {
+  background_shade_ = cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(kBackground));
+  background_depth_ =
+      cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  DrawBackground(camera_, scene, background_shade_, background_depth_);
+}
+
+View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const {
+  RenderBuffers& b = *buffers;
+  background_shade_.copyTo(b.shade);
+  background_depth_.copyTo(b.depth);
+  DrawFly(camera_, fly, up_, b.shade, b.depth);
+  if (options_.blur_sigma_px > 0.0) {
+    cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
+  } else {
+    b.shade.copyTo(b.blurred);
+  }
+  b.noise.create(b.shade.rows, b.shade.cols, CV_32FC1);
   cv::RNG rng(seed * 0x9E3779B97F4A7C15ULL + 1);
-  rng.fill(noise, cv::RNG::NORMAL, 0.0, options.noise_sigma / 255.0);
-  cv::Mat noisy = shade + noise;
-  noisy.convertTo(view.image, CV_8UC1, 255.0);
-  view.depth = depth;
-  return view;
+  rng.fill(b.noise, cv::RNG::NORMAL, 0.0, options_.noise_sigma / 255.0);
+  cv::add(b.blurred, b.noise, b.blurred);
+  b.blurred.convertTo(b.image, CV_8UC1, 255.0);
+  return {b.image, b.depth};
+}
+
+View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& options, std::uint64_t seed) {
+  RenderBuffers buffers;
+  View view = CameraRenderer(camera, scene, options).Render(scene.fly, seed, &buffers);
+  return {view.image.clone(), view.depth.clone()};
 }
 
 bool IsVisible(const Camera& camera, const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance) {

@@ -21,15 +21,17 @@ Eigen::Vector3d YawDirection(double yaw_deg) {
 
 BodyFrame AnimalFrame(const Rig& rig) {
   if (!std::isfinite(rig.animal_forward_yaw_deg) || !std::isfinite(rig.animal_right_yaw_deg)) {
-    ThrowInputError("rig '{}' has no animal_forward_yaw_deg / animal_right_yaw_deg (needed to place the synthetic fly)",
-                    rig.name);
+    ThrowInputError(
+        "rig '{}' has no animal_forward_yaw_deg / animal_right_yaw_deg (needed to place the synthetic fly)",
+        rig.name);
   }
   BodyFrame frame;
   frame.axes.col(0) = YawDirection(rig.animal_forward_yaw_deg);
   frame.axes.col(1) = YawDirection(rig.animal_right_yaw_deg);
   frame.axes.col(2) = Eigen::Vector3d(0.0, -1.0, 0.0);
   if (std::abs(frame.axes.col(0).dot(frame.axes.col(1))) > 1e-6) {
-    ThrowInputError("rig '{}': animal_forward_yaw_deg and animal_right_yaw_deg must be 90 degrees apart", rig.name);
+    ThrowInputError("rig '{}': animal_forward_yaw_deg and animal_right_yaw_deg must be 90 degrees apart",
+                    rig.name);
   }
   return frame;
 }
@@ -56,19 +58,20 @@ Camera RingCamera(int id, int width, int height, double focal, const Eigen::Vect
 CameraGroup TrueCameras(const Rig& rig, std::uint64_t seed) {
   std::mt19937_64 rng(seed ^ 0xca11b7u);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  const Eigen::Vector2d centre = Eigen::Vector2d(0.5 * (rig.image_width - 1), 0.5 * (rig.image_height - 1)) + kAimOffsetPx;
+  const Eigen::Vector2d centre =
+      Eigen::Vector2d(0.5 * (rig.image_width - 1), 0.5 * (rig.image_height - 1)) + kAimOffsetPx;
   const double pixels_per_mm = rig.focal_length_px / 118.0;
   CameraGroup group;
   for (const auto& rc : rig.cameras) {
     if (!std::isfinite(rc.yaw_deg) || !std::isfinite(rc.distance_mm) || !(rig.focal_length_px > 0.0)) {
-      ThrowInputError("rig '{}': camera {} needs yaw_deg and distance_mm, and the rig focal_length_px", rig.name,
-                      rc.id);
+      ThrowInputError("rig '{}': camera {} needs yaw_deg and distance_mm, and the rig focal_length_px",
+                      rig.name, rc.id);
     }
     const Eigen::Vector2d offset(unit(rng), unit(rng));
-    group.cameras.push_back(RingCamera(rc.id, rig.image_width, rig.image_height,
-                                       rig.focal_length_px * (1.0 + 0.01 * unit(rng)), rig.principal_point,
-                                       rc.yaw_deg + 0.5 * unit(rng), rc.distance_mm * (1.0 + 0.01 * unit(rng)),
-                                       unit(rng), unit(rng), centre + 0.15 * pixels_per_mm * offset));
+    group.cameras.push_back(RingCamera(
+        rc.id, rig.image_width, rig.image_height, rig.focal_length_px * (1.0 + 0.01 * unit(rng)),
+        rig.principal_point, rc.yaw_deg + 0.5 * unit(rng), rc.distance_mm * (1.0 + 0.01 * unit(rng)),
+        unit(rng), unit(rng), centre + 0.15 * pixels_per_mm * offset));
   }
   group.metadata.push_back({"source", "\"df3d synth: the true cameras\""});
   return group;
@@ -77,7 +80,8 @@ CameraGroup TrueCameras(const Rig& rig, std::uint64_t seed) {
 CameraGroup RoughCameras(const Rig& rig, const CameraGroup& truth, std::uint64_t seed) {
   std::mt19937_64 rng(seed ^ 0x2046bu);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  const Eigen::Vector2d centre = Eigen::Vector2d(0.5 * (rig.image_width - 1), 0.5 * (rig.image_height - 1)) + kAimOffsetPx;
+  const Eigen::Vector2d centre =
+      Eigen::Vector2d(0.5 * (rig.image_width - 1), 0.5 * (rig.image_height - 1)) + kAimOffsetPx;
   CameraGroup group;
   for (const auto& camera : truth.cameras) {
     const Eigen::Vector3d c = camera.Center();
@@ -101,7 +105,7 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
     c.a = frame.ToWorld(c.a);
     c.b = frame.ToWorld(c.b);
   }
-  scene.ball_radius = 5.0;
+  scene.ball_radius = 9.0;
   scene.ball_centre =
       frame.ToWorld(Eigen::Vector3d(-0.15, 0.0, fly.ground_height() - scene.ball_radius + 0.02));
   scene.holder_edge = frame.ToWorld(Eigen::Vector3d(0.1, 0.0, 0.46 * fly.dimensions().scale));

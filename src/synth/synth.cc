@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <ctime>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -26,7 +28,7 @@ namespace {
 
 // How far in front of a joint a surface may be and the joint still count as seen: the limb's
 // own surface is one radius in front of its axis.
-constexpr double kVisibilityToleranceMm = 0.12;
+constexpr double kVisibilityToleranceMm = 0.18;
 
 std::uint64_t FrameSeed(std::uint64_t seed, int frame, int camera) {
   return seed * 1000003ULL + static_cast<std::uint64_t>(frame) * 131ULL + static_cast<std::uint64_t>(camera);
@@ -36,7 +38,8 @@ void CheckOptions(const SynthOptions& o) {
   if (o.out.empty()) ThrowInputError("synth: --out is required");
   if (o.frames == 0 || o.frames < -1) ThrowInputError("synth: --frames must be positive, not {}", o.frames);
   if (o.behaviour != "trial" && !ParseBehaviour(o.behaviour)) {
-    ThrowInputError("synth: unknown behaviour '{}' (expected forward, backward, groom, rest or trial)", o.behaviour);
+    ThrowInputError("synth: unknown behaviour '{}' (expected forward, backward, groom, rest or trial)",
+                    o.behaviour);
   }
   if (o.detections != "none" && o.detections != "noisy" && o.detections != "candidates") {
     ThrowInputError("synth: unknown --detections '{}' (expected none, noisy or candidates)", o.detections);
@@ -55,8 +58,9 @@ void WriteTruth2D(const fs::path& path, const Truth2D& truth, const Rig& rig, co
       for (int c = 0; c < truth.cameras; ++c) {
         for (int j = 0; j < truth.joints; ++j) {
           const std::size_t i = truth.Index(f, c, j);
-          out << f << ',' << rig.cameras[c].id << ',' << skeleton.joint_name(j) << ',' << fmt::format("{}", truth.pixel[i].x())
-              << ',' << fmt::format("{}", truth.pixel[i].y()) << ",1," << int{truth.visible[i]} << '\n';
+          out << f << ',' << rig.cameras[c].id << ',' << skeleton.joint_name(j) << ','
+              << fmt::format("{}", truth.pixel[i].x()) << ',' << fmt::format("{}", truth.pixel[i].y())
+              << ",1," << int{truth.visible[i]} << '\n';
         }
       }
     }
@@ -96,8 +100,8 @@ SynthSummary RunSynth(const SynthOptions& options) {
   if (options.behaviour == "trial") {
     bouts = PlanTrial(options.genotype, options.frames, rig.fps, options.seed);
   } else {
-    bouts = PlanBehaviour(*ParseBehaviour(options.behaviour), options.frames < 0 ? 100 : options.frames, rig.fps,
-                          options.seed);
+    bouts = PlanBehaviour(*ParseBehaviour(options.behaviour), options.frames < 0 ? 100 : options.frames,
+                          rig.fps, options.seed);
   }
   const std::vector<FlyPose> poses = GeneratePoses(bouts, rig.fps, options.seed);
   const int frames = static_cast<int>(poses.size());
@@ -120,8 +124,9 @@ SynthSummary RunSynth(const SynthOptions& options) {
     }
     for (int j = 0; j < skeleton.num_joints(); ++j) {
       if (!found[j]) {
-        ThrowInputError("synth: the synthetic fly has no joint '{}' of skeleton '{}' (it makes DeepFly3D's 38)",
-                        skeleton.joint_name(j), skeleton.name());
+        ThrowInputError(
+            "synth: the synthetic fly has no joint '{}' of skeleton '{}' (it makes DeepFly3D's 38)",
+            skeleton.joint_name(j), skeleton.name());
       }
     }
   }
@@ -138,28 +143,50 @@ SynthSummary RunSynth(const SynthOptions& options) {
   // Render (or only depth-test) every view. Images: (frame, camera) pairs in parallel; videos:
   // one camera per thread, frames in order.
   ProgressBar progress("synth", static_cast<std::size_t>(frames) * cameras);
-  const auto render = [&](int f, int c) -> cv::Mat {
+  const Scene still = MakeScene(fly.Geometry(StandingPose()), fly, body);
+  std::vector<CameraRenderer> renderers;
+  for (const Camera& camera : truth_cameras.cameras) renderers.emplace_back(camera, still, options.render);
+  // Work images, reused from one render to the next (fresh ones would cost a page fault per 4 kB).
+  std::mutex pool_mutex;
+  std::vector<std::unique_ptr<RenderBuffers>> pool;
+  const auto acquire = [&] {
+    std::lock_guard lock(pool_mutex);
+    if (pool.empty()) return std::make_unique<RenderBuffers>();
+    auto buffers = std::move(pool.back());
+    pool.pop_back();
+    return buffers;
+  };
+  const auto release = [&](std::unique_ptr<RenderBuffers> buffers) {
+    std::lock_guard lock(pool_mutex);
+    pool.push_back(std::move(buffers));
+  };
+  // Renders view (f, c), records the truth, and hands the image to `use`.
+  const auto render = [&](int f, int c, const std::function<void(const cv::Mat&)>& use) {
     const Camera& camera = truth_cameras.cameras[c];
     const Scene scene = MakeScene(fly.Geometry(poses[f]), fly, body);
-    RenderOptions render_options = options.render;
-    View view = RenderView(camera, scene, render_options, FrameSeed(options.seed, f, c));
+    auto buffers = acquire();
+    const View view = renderers[c].Render(scene.fly, FrameSeed(options.seed, f, c), buffers.get());
     for (int j = 0; j < truth.joints; ++j) {
       const std::size_t i = truth.Index(f, c, j);
       truth.pixel[i] = camera.Project(keypoints[f][j]);
       truth.visible[i] = IsVisible(camera, view.depth, keypoints[f][j], kVisibilityToleranceMm);
     }
+    use(view.image);
+    release(std::move(buffers));
     progress.Advance();
-    return view.image;
   };
   int images_written = 0;
   std::mutex count_mutex;
+
   if (options.video) {
     ParallelFor(cameras, options.threads, [&](std::size_t c) {
       const fs::path file = dir / "images" / fmt::format("camera_{}.mp4", rig.cameras[c].id);
       cv::VideoWriter writer(file.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), rig.fps,
                              cv::Size(rig.image_width, rig.image_height), false);
       if (!writer.isOpened()) ThrowInputError("cannot write video {}", file.string());
-      for (int f = 0; f < frames; ++f) writer.write(render(f, static_cast<int>(c)));
+      for (int f = 0; f < frames; ++f) {
+        render(f, static_cast<int>(c), [&](const cv::Mat& image) { writer.write(image); });
+      }
       std::lock_guard lock(count_mutex);
       images_written += frames;
     });
@@ -167,12 +194,13 @@ SynthSummary RunSynth(const SynthOptions& options) {
     const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
     ParallelFor(static_cast<std::size_t>(frames) * cameras, options.threads, [&](std::size_t k) {
       const int f = static_cast<int>(k / cameras), c = static_cast<int>(k % cameras);
-      const cv::Mat image = render(f, c);
-      if (!options.images) return;
-      const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
-      if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
-      std::lock_guard lock(count_mutex);
-      ++images_written;
+      render(f, c, [&](const cv::Mat& image) {
+        if (!options.images) return;
+        const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
+        if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
+        std::lock_guard lock(count_mutex);
+        ++images_written;
+      });
     });
   }
   progress.Finish();
@@ -202,8 +230,8 @@ SynthSummary RunSynth(const SynthOptions& options) {
     record.parameters["detections"] = "\"" + options.detections + "\"";
     record.parameters["seed"] = std::to_string(options.seed);
     if (options.detections == "noisy") {
-      WritePoints2D(pose2d / "points2d.csv", NoisyDetections(truth, rig, skeleton, options.noisy, options.seed),
-                    skeleton);
+      WritePoints2D(pose2d / "points2d.csv",
+                    NoisyDetections(truth, rig, skeleton, options.noisy, options.seed), skeleton);
     } else {
       const Candidates candidates = MakeCandidates(truth, rig, skeleton, options.candidates, options.seed);
       WriteNpy(pose2d / "candidates.npy", candidates.shape, candidates.values.data());

@@ -57,19 +57,21 @@ struct FlyGeometry {
   std::vector<Capsule> capsules;
 };
 
-// Sizes of one fly, millimetres.
+// Sizes of one fly in the units of DeepFly3D's calibrations (its "millimetres"): the leg segments
+// are the medians triangulated from the real sample with its calibration, and the body is in
+// proportion. A fly measured in these units is about 1.5 times its size in millimetres, so that
+// at the rig's nominal 16,000 px and 118 units it images as large as in the recordings.
 struct FlyDimensions {
-  double scale = 1.0;  // overall size relative to an average female
+  double scale = 1.5;  // body size, relative to the proportions in fly.cc
   // Per leg (F, M, H): coxa, femur, tibia, tarsus lengths.
-  std::array<std::array<double, 4>, 3> segments = {{{0.35, 0.62, 0.55, 0.62},
-                                                    {0.25, 0.70, 0.66, 0.68},
-                                                    {0.30, 0.76, 0.72, 0.72}}};
+  std::array<std::array<double, 4>, 3> segments = {
+      {{0.52, 0.95, 0.77, 0.86}, {0.39, 1.12, 1.03, 1.13}, {0.38, 1.12, 1.06, 1.17}}};
   // Body-coxa attachment of the right leg of each pair (the left is its mirror image).
-  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.30, 0.14, -0.26),
-                                                Eigen::Vector3d(0.08, 0.20, -0.30),
-                                                Eigen::Vector3d(-0.12, 0.17, -0.30)};
+  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.45, 0.21, -0.39),
+                                                Eigen::Vector3d(0.12, 0.30, -0.45),
+                                                Eigen::Vector3d(-0.18, 0.26, -0.45)};
   // Base direction of each leg pair's plane, degrees from lateral towards the head.
-  std::array<double, 3> base_yaw = {45.0, 0.0, -40.0};
+  std::array<double, 3> base_yaw = {60.0, 5.0, -55.0};
 };
 
 class FlyModel {

@@ -19,7 +19,30 @@ struct RenderOptions {
 
 struct View {
   cv::Mat image;  // CV_8UC1
-  cv::Mat depth;  // CV_32FC1: depth along the optical axis of the nearest fly or ball surface, +inf where none
+  cv::Mat
+      depth;  // CV_32FC1: depth along the optical axis of the nearest fly or ball surface, +inf where none
+};
+
+// Images a render works in, kept between renders so that their memory is reused.
+struct RenderBuffers {
+  cv::Mat shade, depth, blurred, noise, image;
+};
+
+// Renders the views of one camera: the background (holder, ball), which does not move, is drawn
+// once; each frame draws the fly over a copy of it.
+class CameraRenderer {
+ public:
+  CameraRenderer(const Camera& camera, const Scene& scene, const RenderOptions& options);
+  // `fly` in world coordinates; the noise is a function of `seed` only. The view's images live
+  // in `buffers` until its next use.
+  View Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const;
+
+ private:
+  Camera camera_;
+  Eigen::Vector3d up_;
+  RenderOptions options_;
+  cv::Mat background_shade_;
+  cv::Mat background_depth_;
 };
 
 // Renders the scene as `camera` sees it (its distortion is ignored: synthetic cameras have none).

@@ -24,11 +24,11 @@ struct SynthOptions {
   std::string behaviour = "forward";
   std::string genotype = "control";  // MDN, aDN or control
   std::string rig = "rig_deepfly3d.toml";
-  bool video = false;                // one mp4 per camera instead of images
-  bool images = true;                // false: truth and detections only
-  std::string detections = "none";   // none, noisy or candidates
-  bool force = false;                // replace an existing, non-empty DIR
-  int threads = 0;                   // 0: every core
+  bool video = false;               // one mp4 per camera instead of images
+  bool images = true;               // false: truth and detections only
+  std::string detections = "none";  // none, noisy or candidates
+  bool force = false;               // replace an existing, non-empty DIR
+  int threads = 0;                  // 0: every core
   int jpeg_quality = 92;
   RenderOptions render;
   NoisyOptions noisy;

@@ -1,0 +1,151 @@
+// The fly's kinematics and behaviours, without rendering.
+#include "df3d/synth/behaviour.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "df3d/synth/fly.h"
+#include "df3d/util/error.h"
+
+namespace df3d::synth {
+namespace {
+
+double LegLength(const std::array<Eigen::Vector3d, 5>& leg) {
+  double length = 0.0;
+  for (int k = 0; k < 4; ++k) length += (leg[k + 1] - leg[k]).norm();
+  return length;
+}
+
+TEST(FlyModel, RealSizesMirrorSymmetryAndRigidBones) {
+  const FlyModel fly(3);
+  EXPECT_NEAR(fly.dimensions().scale, 1.5, 0.1);
+  const auto standing = fly.LegJoints(StandingPose());
+  for (int leg = 0; leg < 3; ++leg) {
+    const double length = LegLength(standing[leg]);
+    EXPECT_GT(length, 2.3);
+    EXPECT_LT(length, 4.5);
+    // Left is the mirror image of right (y -> -y).
+    for (int k = 0; k < 5; ++k) {
+      const Eigen::Vector3d right = standing[leg][k], left = standing[leg + 3][k];
+      EXPECT_NEAR(right.x(), left.x(), 1e-12);
+      EXPECT_NEAR(right.y(), -left.y(), 1e-12);
+      EXPECT_NEAR(right.z(), left.z(), 1e-12);
+    }
+  }
+  // Bones keep their length whatever the pose.
+  const auto poses = GeneratePoses(PlanBehaviour(Behaviour::kForward, 50, 100.0, 1), 100.0, 1);
+  for (const auto& pose : poses) {
+    const auto legs = fly.LegJoints(pose);
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_NEAR((legs[leg][k + 1] - legs[leg][k]).norm(), fly.dimensions().segments[leg % 3][k], 1e-12);
+      }
+    }
+  }
+  // Standing, the tarsus tips of the middle legs rest on the ball.
+  EXPECT_NEAR(standing[kRM][4].z(), fly.ground_height(), 1e-12);
+  EXPECT_LT(fly.ground_height(), -1.0);
+}
+
+TEST(FlyModel, SeedsGiveDifferentFliesAndTheSameSeedTheSameFly) {
+  EXPECT_EQ(FlyModel(5).dimensions().segments, FlyModel(5).dimensions().segments);
+  EXPECT_NE(FlyModel(5).dimensions().segments, FlyModel(6).dimensions().segments);
+  EXPECT_EQ(FlyModel(5).Keypoints(StandingPose()).size(), 38u);
+}
+
+// Dominant frequency of a signal (Hz) by counting upward mean crossings.
+double CrossingFrequency(const std::vector<double>& x, double fps) {
+  double mean = 0.0;
+  for (const double v : x) mean += v / x.size();
+  int crossings = 0;
+  for (std::size_t i = 1; i < x.size(); ++i) crossings += x[i - 1] < mean && x[i] >= mean;
+  return crossings * fps / x.size();
+}
+
+TEST(Behaviour, ForwardWalkingIsATripodGaitAtEightToTwelveHertz) {
+  const auto bouts = PlanBehaviour(Behaviour::kForward, 200, 100.0, 4);
+  ASSERT_EQ(bouts.size(), 1u);
+  EXPECT_GE(bouts[0].frequency_hz, 8.0);
+  EXPECT_LE(bouts[0].frequency_hz, 12.0);
+  const auto poses = GeneratePoses(bouts, 100.0, 4);
+  std::vector<double> rf, lf, lm;
+  for (const auto& pose : poses) {
+    rf.push_back(pose.legs[kRF].yaw);
+    lf.push_back(pose.legs[kLF].yaw);
+    lm.push_back(pose.legs[kLM].yaw);
+  }
+  EXPECT_NEAR(CrossingFrequency(rf, 100.0), bouts[0].frequency_hz, 1.0);
+  // RF and LM swing together, RF and LF in antiphase.
+  double same = 0.0, opposite = 0.0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    same += rf[i] * lm[i];
+    opposite += rf[i] * lf[i];
+  }
+  EXPECT_GT(same, 0.0);
+  EXPECT_LT(opposite, 0.0);
+}
+
+TEST(Behaviour, BackwardWalkingReversesTheStance) {
+  // In stance the leg moves backward when walking forward (yaw decreasing), forward when
+  // walking backward; compare the yaw velocity while the leg is down (no lift).
+  for (const auto behaviour : {Behaviour::kForward, Behaviour::kBackward}) {
+    const auto poses = GeneratePoses({Bout{0, 100, behaviour, 10.0, false}}, 100.0, 1);
+    double stance_velocity = 0.0;
+    for (std::size_t i = 1; i < poses.size(); ++i) {
+      const bool stance = std::abs(poses[i].legs[kRM].tibia - StandingPose().legs[kRM].tibia) < 4.0;
+      if (stance) stance_velocity += poses[i].legs[kRM].yaw - poses[i - 1].legs[kRM].yaw;
+    }
+    if (behaviour == Behaviour::kForward) {
+      EXPECT_LT(stance_velocity, 0.0);
+    } else {
+      EXPECT_GT(stance_velocity, 0.0);
+    }
+  }
+}
+
+TEST(Behaviour, GroomingRaisesTheFrontLegsToTheHead) {
+  const FlyModel fly(1);
+  const auto poses = GeneratePoses(PlanBehaviour(Behaviour::kGroom, 100, 100.0, 2), 100.0, 2);
+  Eigen::Vector3d antenna = Eigen::Vector3d::Zero();
+  for (const auto& [name, p] : fly.Keypoints(poses[50])) {
+    if (name == "R_antenna") antenna = p;
+  }
+  const auto grooming = fly.LegJoints(poses[50]);
+  const auto standing = fly.LegJoints(StandingPose());
+  // The tibia-tarsus joint of the front leg sweeps the antenna, far above where it stands.
+  EXPECT_LT((grooming[kRF][3] - antenna).norm(), 0.7);
+  EXPECT_GT(grooming[kRF][3].z(), standing[kRF][3].z() + 0.6);
+  // The middle legs keep standing.
+  EXPECT_LT((grooming[kRM][4] - standing[kRM][4]).norm(), 0.25);
+}
+
+TEST(Behaviour, OptogeneticTrialFollowsTheGenotype) {
+  for (const auto& [genotype, expected] : std::vector<std::pair<std::string, Behaviour>>{
+           {"MDN", Behaviour::kBackward}, {"aDN", Behaviour::kGroom}, {"control", Behaviour::kForward}}) {
+    const auto labels = LabelFrames(PlanTrial(genotype, -1, 100.0, 9));
+    ASSERT_EQ(labels.size(), 900u) << "2 s + 5 s + 2 s at 100 fps";
+    for (int f = 0; f < 900; ++f) {
+      const bool stimulated = f >= 200 && f < 700;
+      EXPECT_EQ(labels[f].stimulation, stimulated) << f;
+      if (stimulated) {
+        EXPECT_EQ(labels[f].behaviour, expected) << genotype << " frame " << f;
+      }
+    }
+  }
+  EXPECT_THROW(PlanTrial("wildtype", -1, 100.0, 1), InputError);
+}
+
+TEST(Behaviour, TransitionsAreSmooth) {
+  const std::vector<Bout> bouts = {{0, 50, Behaviour::kRest, 0.0, false},
+                                   {50, 50, Behaviour::kGroom, 6.0, false}};
+  const auto poses = GeneratePoses(bouts, 100.0, 3);
+  double worst = 0.0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    worst = std::max(worst, std::abs(poses[i].legs[kRF].yaw - poses[i - 1].legs[kRF].yaw));
+  }
+  EXPECT_LT(worst, 15.0) << "no jump of the front leg between rest and grooming";
+}
+
+}  // namespace
+}  // namespace df3d::synth
