@@ -41,7 +41,8 @@ if(DF3D_WERROR)
   target_compile_options(df3d_warnings INTERFACE -Werror)
 endif()
 if(DF3D_SANITIZE)
-  target_compile_options(df3d_warnings INTERFACE -fsanitize=address,undefined
+  # -O1 keeps the sanitized tests fast (the renderer at -O0 is ~20x slower); asserts stay on.
+  target_compile_options(df3d_warnings INTERFACE -O1 -fsanitize=address,undefined
                                                  -fno-sanitize-recover=undefined
                                                  -fno-omit-frame-pointer)
   target_link_options(df3d_warnings INTERFACE -fsanitize=address,undefined)

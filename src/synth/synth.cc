@@ -133,7 +133,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
 
   AtomicDirectory output(options.out);
   const fs::path dir = output.temporary_path();
-  fs::create_directories(dir / "images");
+  if (options.images) fs::create_directories(dir / "images");
   fs::create_directories(dir / "truth");
 
   Truth2D truth{frames, cameras, skeleton.num_joints(), {}, {}};

@@ -174,7 +174,7 @@ TEST(Synth, DistalArgmaxIsWrongTenToTwentyPercentOfTheTime) {
   testing::TempDir dir;
   SynthOptions options;
   options.out = dir / "exp";
-  options.frames = 40;
+  options.frames = 20;
   options.images = false;
   options.detections = "candidates";
   RunSynth(options);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,9 @@ struct RigCamera {
   // Names of the skeleton's limbs this camera sees.
   std::vector<std::string> sees;
   // Nominal direction around the vertical axis through the animal, degrees (NaN: unknown).
-  double yaw_deg = 0.0;
+  double yaw_deg = std::numeric_limits<double>::quiet_NaN();
   // Nominal distance from the animal, millimetres (NaN: unknown).
-  double distance_mm = 0.0;
+  double distance_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Rig {
@@ -38,8 +39,8 @@ struct Rig {
   Eigen::Vector2d principal_point = Eigen::Vector2d::Zero();
   // Which way the animal faces and where its right side (the R joints) is, as yaw angles of the
   // ring (degrees, same convention as the cameras' yaw_deg); NaN if not given.
-  double animal_forward_yaw_deg = 0.0;
-  double animal_right_yaw_deg = 0.0;
+  double animal_forward_yaw_deg = std::numeric_limits<double>::quiet_NaN();
+  double animal_right_yaw_deg = std::numeric_limits<double>::quiet_NaN();
   // Cameras, ids ascending.
   std::vector<RigCamera> cameras;
 
