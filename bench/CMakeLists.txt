@@ -1,3 +1,6 @@
 # One benchmark program or script per stage; each prints a table (see bench/RESULTS.md).
 add_executable(df3d_io_bench io_bench.cc)
 target_link_libraries(df3d_io_bench PRIVATE df3d_io df3d_warnings)
+
+add_executable(df3d_calibrate_bench calibrate_bench.cc)
+target_link_libraries(df3d_calibrate_bench PRIVATE df3d_calibrate df3d_synth df3d_warnings)

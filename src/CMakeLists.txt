@@ -10,7 +10,8 @@ target_compile_definitions(df3d_util PRIVATE DF3D_VERSION="${PROJECT_VERSION}")
 target_link_libraries(df3d_util PUBLIC fmt::fmt Threads::Threads PRIVATE spdlog::spdlog df3d_warnings)
 
 # --- geometry: camera model, rig, skeleton ---------------------------------------
-add_library(df3d_geometry STATIC geometry/camera.cc geometry/rig.cc geometry/skeleton.cc)
+add_library(df3d_geometry STATIC geometry/camera.cc geometry/rig.cc geometry/skeleton.cc
+  geometry/ring.cc geometry/triangulation.cc)
 target_link_libraries(df3d_geometry PUBLIC df3d_util Eigen3::Eigen PRIVATE df3d_warnings)
 
 # --- io: experiment folder, file formats, configs --------------------------------
@@ -35,9 +36,19 @@ target_link_libraries(df3d_io
   PRIVATE df3d_warnings tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           opencv_imgcodecs opencv_imgproc opencv_videoio)
 
+# --- calibrate: triangulation of detections, outlier tests, bundle adjustment (Ceres) ---
+add_library(df3d_calibrate STATIC
+  calibrate/bundle_adjustment.cc calibrate/calibrate.cc calibrate/evaluate.cc calibrate/observations.cc
+  calibrate/prune.cc
+  calibrate/report.cc calibrate/triangulate.cc)
+target_link_libraries(df3d_calibrate
+  PUBLIC df3d_io
+  PRIVATE df3d_warnings Ceres::ceres nlohmann_json::nlohmann_json)
+
 # --- synth: synthetic fly, behaviours, renderer (tests, demos, benchmarks) ------
 add_library(df3d_synth STATIC
-  synth/behaviour.cc synth/detections.cc synth/fly.cc synth/render.cc synth/scene.cc synth/synth.cc)
+  synth/behaviour.cc synth/detections.cc synth/fly.cc synth/recording.cc synth/render.cc synth/scene.cc
+  synth/synth.cc)
 target_link_libraries(df3d_synth
   PUBLIC df3d_io
   PRIVATE df3d_warnings spdlog::spdlog opencv_imgproc opencv_imgcodecs opencv_videoio)
@@ -50,9 +61,9 @@ if(DF3D_WITH_TORCH)
 endif()
 
 # --- cli: one function per subcommand; main.cc only dispatches ------------------
-add_library(df3d_cli STATIC cli/cli.cc cli/config_command.cc cli/info_command.cc cli/synth_command.cc
-  cli/version.cc)
-target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
+add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/info_command.cc
+  cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
 if(DF3D_WITH_TORCH)
   target_link_libraries(df3d_cli PRIVATE df3d_pose2d)
   target_compile_definitions(df3d_cli PRIVATE DF3D_WITH_TORCH=1)

@@ -33,6 +33,8 @@ struct Command {
 Command AddInfoCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddConfigCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddSynthCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 
 // "df3d X.Y.Z" and the versions of the libraries it was built with.
 std::string VersionText();

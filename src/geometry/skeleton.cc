@@ -71,4 +71,44 @@ int Skeleton::LimbIndex(std::string_view name) const {
   return -1;
 }
 
+namespace {
+
+// Whether `text` matches `pattern`, in which '*' stands for any run of characters.
+bool GlobMatch(std::string_view pattern, std::string_view text) {
+  if (pattern.empty()) return text.empty();
+  if (pattern.front() == '*') {
+    for (std::size_t skip = 0; skip <= text.size(); ++skip) {
+      if (GlobMatch(pattern.substr(1), text.substr(skip))) return true;
+    }
+    return false;
+  }
+  return !text.empty() && pattern.front() == text.front() && GlobMatch(pattern.substr(1), text.substr(1));
+}
+
+}  // namespace
+
+std::vector<int> MatchJoints(const Skeleton& skeleton, std::string_view patterns, const std::string& origin) {
+  std::vector<char> chosen(skeleton.num_joints(), 0);
+  std::size_t start = 0;
+  while (start < patterns.size()) {
+    std::size_t end = patterns.find(',', start);
+    if (end == std::string_view::npos) end = patterns.size();
+    std::string_view pattern = patterns.substr(start, end - start);
+    while (!pattern.empty() && pattern.front() == ' ') pattern.remove_prefix(1);
+    while (!pattern.empty() && pattern.back() == ' ') pattern.remove_suffix(1);
+    start = end + 1;
+    if (pattern.empty()) continue;
+    bool any = false;
+    for (int j = 0; j < skeleton.num_joints(); ++j) {
+      if (GlobMatch(pattern, skeleton.joint_name(j))) chosen[j] = any = true;
+    }
+    if (!any) ThrowInputError("{}: '{}' matches no joint of skeleton '{}'", origin, pattern, skeleton.name());
+  }
+  std::vector<int> joints;
+  for (int j = 0; j < skeleton.num_joints(); ++j) {
+    if (chosen[j]) joints.push_back(j);
+  }
+  return joints;
+}
+
 }  // namespace df3d

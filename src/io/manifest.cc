@@ -1,9 +1,12 @@
 #include "df3d/io/manifest.h"
 
+#include <ctime>
+
 #include <nlohmann/json.hpp>
 
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
+#include "df3d/util/version.h"
 #include "df3d/util/hash.h"
 
 namespace df3d {
@@ -89,6 +92,31 @@ StageStatus CheckStage(const Manifest& manifest, std::string_view stage, const f
     if (!fs::exists(experiment / output, ec)) return {StageState::kStale, output + " is missing"};
   }
   return {StageState::kDone, ""};
+}
+
+std::string UtcTimestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+void RecordStage(const std::filesystem::path& experiment, const std::string& stage,
+                 const std::vector<std::string>& inputs, std::map<std::string, std::string> parameters,
+                 std::vector<std::string> outputs, double seconds) {
+  StageRecord record;
+  for (const auto& input : inputs) record.inputs.push_back({input, FingerprintInput(experiment, input)});
+  record.parameters = std::move(parameters);
+  record.outputs = std::move(outputs);
+  record.df3d_version = Version();
+  record.finished_at = UtcTimestamp();
+  record.seconds = seconds;
+  const std::filesystem::path path = experiment / "df3d" / "manifest.json";
+  Manifest manifest = Manifest::Load(path);
+  manifest.Record(stage, std::move(record));
+  manifest.Save(path);
 }
 
 }  // namespace df3d

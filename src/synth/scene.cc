@@ -36,25 +36,6 @@ BodyFrame AnimalFrame(const Rig& rig) {
   return frame;
 }
 
-Camera RingCamera(int id, int width, int height, double focal, const Eigen::Vector2d& principal_point,
-                  double yaw_deg, double distance, double tilt_deg, double roll_deg,
-                  const Eigen::Vector2d& origin_pixel) {
-  Camera camera;
-  camera.id = id;
-  camera.name = std::to_string(id);
-  camera.width = width;
-  camera.height = height;
-  camera.intrinsics = {focal, focal, principal_point.x(), principal_point.y()};
-  const Eigen::Matrix3d rotation = RodriguesToMatrix(Eigen::Vector3d::UnitZ() * roll_deg * kDegree) *
-                                   RodriguesToMatrix(Eigen::Vector3d::UnitX() * tilt_deg * kDegree) *
-                                   RodriguesToMatrix(Eigen::Vector3d::UnitY() * yaw_deg * kDegree);
-  camera.rotation = MatrixToRodrigues(rotation);
-  // The origin's camera coordinates are t: choose them so that it projects to origin_pixel.
-  camera.translation = {distance * (origin_pixel.x() - principal_point.x()) / focal,
-                        distance * (origin_pixel.y() - principal_point.y()) / focal, distance};
-  return camera;
-}
-
 CameraGroup TrueCameras(const Rig& rig, std::uint64_t seed) {
   std::mt19937_64 rng(seed ^ 0xca11b7u);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);

@@ -16,6 +16,7 @@
 #include "df3d/io/npy.h"
 #include "df3d/io/points3d.h"
 #include "df3d/synth/behaviour.h"
+#include "df3d/synth/recording.h"
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
@@ -76,15 +77,6 @@ void WriteBehaviour(const fs::path& path, const std::vector<FrameLabel>& labels)
   });
 }
 
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
-
 }  // namespace
 
 SynthSummary RunSynth(const SynthOptions& options) {
@@ -109,27 +101,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
   const CameraGroup truth_cameras = TrueCameras(rig, options.seed);
   const CameraGroup rough_cameras = RoughCameras(rig, truth_cameras, options.seed);
 
-  // Keypoints in the world, in skeleton order.
-  std::vector<std::vector<Eigen::Vector3d>> keypoints(frames);
-  for (int f = 0; f < frames; ++f) {
-    const auto named = fly.Keypoints(poses[f]);
-    keypoints[f].assign(skeleton.num_joints(), Eigen::Vector3d::Zero());
-    std::vector<bool> found(skeleton.num_joints(), false);
-    for (const auto& [name, point] : named) {
-      const int j = skeleton.JointIndex(name);
-      if (j >= 0) {
-        keypoints[f][j] = body.ToWorld(point);
-        found[j] = true;
-      }
-    }
-    for (int j = 0; j < skeleton.num_joints(); ++j) {
-      if (!found[j]) {
-        ThrowInputError(
-            "synth: the synthetic fly has no joint '{}' of skeleton '{}' (it makes DeepFly3D's 38)",
-            skeleton.joint_name(j), skeleton.name());
-      }
-    }
-  }
+  const auto keypoints = WorldKeypoints(fly, body, poses, skeleton);
 
   AtomicDirectory output(options.out);
   const fs::path dir = output.temporary_path();
@@ -241,7 +213,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
     record.outputs.push_back("df3d/pose2d/points2d.csv");
     if (options.images) record.inputs.push_back({"images", FingerprintInput(dir, "images")});
     record.df3d_version = Version();
-    record.finished_at = UtcNow();
+    record.finished_at = UtcTimestamp();
     Manifest manifest;
     manifest.Record("pose2d", record);
     manifest.Save(dir / "df3d" / "manifest.json");

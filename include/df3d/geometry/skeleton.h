@@ -45,4 +45,9 @@ class Skeleton {
   std::vector<int> mirror_;
 };
 
+// The joints named by `patterns`: comma-separated joint names, each may hold '*' for any text
+// ("*_body_coxa"); empty text names none. Throws InputError naming `origin` and the pattern
+// if a pattern matches no joint.
+std::vector<int> MatchJoints(const Skeleton& skeleton, std::string_view patterns, const std::string& origin);
+
 }  // namespace df3d

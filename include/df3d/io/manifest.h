@@ -67,4 +67,14 @@ struct StageStatus {
 StageStatus CheckStage(const Manifest& manifest, std::string_view stage,
                        const std::filesystem::path& experiment);
 
+// The current time as ISO 8601 in UTC ("2026-12-14T02:03:04Z").
+std::string UtcTimestamp();
+
+// Records a finished stage in <experiment>/df3d/manifest.json (loaded, updated, saved
+// atomically): its inputs (relative paths, fingerprinted now), parameters, outputs, df3d's
+// version, the time and how long it took.
+void RecordStage(const std::filesystem::path& experiment, const std::string& stage,
+                 const std::vector<std::string>& inputs, std::map<std::string, std::string> parameters,
+                 std::vector<std::string> outputs, double seconds);
+
 }  // namespace df3d

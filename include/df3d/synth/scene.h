@@ -7,6 +7,7 @@
 
 #include "df3d/geometry/camera.h"
 #include "df3d/geometry/rig.h"
+#include "df3d/geometry/ring.h"
 #include "df3d/synth/fly.h"
 
 namespace df3d::synth {
@@ -29,12 +30,6 @@ CameraGroup TrueCameras(const Rig& rig, std::uint64_t seed);
 // The rig as a user measures it: each camera's yaw within 5 degrees and distance within 5 % of
 // the true one, focal length and principal point as the manufacturer states, aimed at the fly.
 CameraGroup RoughCameras(const Rig& rig, const CameraGroup& truth, std::uint64_t seed);
-
-// A camera on the ring looking at the world origin: yaw about the vertical axis, distance,
-// tilt and roll in degrees, and where the origin lands in the image.
-Camera RingCamera(int id, int width, int height, double focal, const Eigen::Vector2d& principal_point,
-                  double yaw_deg, double distance, double tilt_deg, double roll_deg,
-                  const Eigen::Vector2d& origin_pixel);
 
 // Everything the renderer draws, in world coordinates.
 struct Scene {

@@ -1,0 +1,159 @@
+// df3d calibrate: the cameras from the fly itself (epipolar test, Ceres bundle adjustment).
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+
+#include "commands.h"
+#include "df3d/calibrate/calibrate.h"
+#include "df3d/calibrate/report.h"
+#include "df3d/geometry/ring.h"
+#include "df3d/io/calibration.h"
+#include "df3d/io/config_files.h"
+#include "df3d/io/manifest.h"
+#include "df3d/util/error.h"
+
+namespace df3d::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CalibrateCommandOptions {
+  std::string experiment;  // empty: standalone, from --points2d to --out
+  std::string points2d;
+  std::string initial;  // empty: the rig's nominal ring
+  std::string out;
+  std::string report;
+  std::string rig;  // empty: the config's experiment.rig
+  int threads = -1;  // -1: the config's
+};
+
+std::map<std::string, std::string> Parameters(const Config& config) {
+  std::map<std::string, std::string> parameters;
+  for (const char* key : {"epipolar_threshold_px", "outlier_px", "huber_px", "rounds", "schedule_factor",
+                          "refine_distortion", "refine_intrinsics", "distortion_sigma", "reference_camera",
+                          "bone_sigma", "symmetry_sigma", "max_iterations"}) {
+    const std::string full = std::string("calibrate.") + key;
+    if (std::string(key) == "rounds" || std::string(key) == "max_iterations" ||
+        std::string(key) == "reference_camera") {
+      parameters[key] = std::to_string(config.Int(full));
+    } else if (std::string(key).starts_with("refine")) {
+      parameters[key] = config.Bool(full) ? "true" : "false";
+    } else {
+      parameters[key] = fmt::format("{}", config.Double(full));
+    }
+  }
+  parameters["static_joints"] = "\"" + config.String("calibrate.static_joints") + "\"";
+  return parameters;
+}
+
+void PrintSummary(const CalibrationResult& result, std::ostream& out) {
+  out << fmt::format("{:>6} {:>10} {:>8} {:>11} {:>10} {:>12}\n", "camera", "detections", "trusted", "before px",
+                     "after px", "trusted px");
+  for (const auto& c : result.per_camera) {
+    out << fmt::format("{:>6} {:>10} {:>8} {:>11.3f} {:>10.3f} {:>12.3f}{}\n", c.id, c.detections, c.trusted,
+                       c.mean_before_px, c.mean_after_px, c.trusted_mean_after_px, c.adjusted ? "" : "  (not adjusted)");
+  }
+  out << fmt::format("{:>6} {:>10} {:>8} {:>11.3f} {:>10.3f} {:>12.3f}\n", "all", result.detections, result.trusted,
+                     result.before.overall_mean_px, result.after.overall_mean_px,
+                     result.trusted_after.overall_mean_px);
+  out << fmt::format("{} epipolar outliers; {} rounds; {:.3f} s\n", result.epipolar_outliers, result.rounds.size(),
+                     result.seconds);
+}
+
+int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, std::ostream& out) {
+  const auto start = std::chrono::steady_clock::now();
+  Config config = MakeConfig(global);
+  if (options.threads >= 0) config.Set("calibrate.threads=" + std::to_string(options.threads));
+  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const fs::path experiment = options.experiment;
+  const bool in_experiment = !options.experiment.empty();
+  if (in_experiment) {
+    if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
+    if (options.points2d.empty()) options.points2d = (experiment / "df3d" / "pose2d" / "points2d.csv").string();
+    if (options.out.empty()) options.out = (experiment / "df3d" / "calibration" / "calibration.toml").string();
+    if (options.report.empty()) options.report = (fs::path(options.out).parent_path() / "report.json").string();
+  } else if (options.points2d.empty() || options.out.empty()) {
+    ThrowInputError("calibrate: give an experiment folder, or --points2d FILE and --out FILE");
+  }
+  if (!fs::exists(options.points2d)) {
+    ThrowInputError("{}: no such file (the detections to calibrate from{})", options.points2d,
+                    in_experiment ? ": run `df3d pose2d` first, or give --points2d" : "");
+  }
+
+  CameraGroup initial;
+  std::string initial_origin;
+  if (!options.initial.empty()) {
+    initial = ReadCalibration(options.initial);
+    initial_origin = options.initial;
+  } else {
+    initial = NominalCameras(setup.rig);
+    initial_origin = "the nominal ring of rig " + setup.rig.name;
+  }
+  if (in_experiment) CheckCalibrationCoversRig(initial, setup.rig, initial_origin);
+
+  Points2DReadOptions read_options;
+  if (in_experiment) read_options.rig = &setup.rig;
+  const std::vector<Detection2D> detections = ReadPoints2D(options.points2d, setup.skeleton, read_options);
+  if (detections.empty()) ThrowInputError("{}: no detections", options.points2d);
+  ObservationSet set = GroupObservations(detections, initial, options.points2d, initial_origin);
+  spdlog::info("calibrate: {} detections of {} points in {} cameras, from {}", set.num_observations(),
+               set.tracks.size(), initial.cameras.size(), initial_origin);
+
+  const CalibrateOptions calibrate_options = CalibrateOptionsFromConfig(config, setup.skeleton, initial);
+  const CalibrationResult result = Calibrate(std::move(set), initial, setup.skeleton, calibrate_options);
+  for (const auto& warning : result.warnings) spdlog::warn("{}", warning);
+
+  CameraGroup cameras = result.cameras;
+  cameras.metadata.clear();
+  cameras.metadata.push_back({"source", "\"df3d calibrate\""});
+  cameras.metadata.push_back({"points2d", "\"" + options.points2d + "\""});
+  cameras.metadata.push_back({"initial", "\"" + initial_origin + "\""});
+  cameras.metadata.push_back({"reprojection_error_px", fmt::format("{}", result.after.overall_mean_px)});
+
+  CalibrationReportInputs inputs{options.points2d, initial_origin, options.out, Parameters(config)};
+  if (!fs::path(options.out).parent_path().empty()) fs::create_directories(fs::path(options.out).parent_path());
+  if (!options.report.empty() && !fs::path(options.report).parent_path().empty()) {
+    fs::create_directories(fs::path(options.report).parent_path());
+  }
+  // The report first: the calibration, and then the manifest entry, mark the stage as done.
+  if (!options.report.empty()) WriteCalibrationReport(options.report, result, inputs);
+  WriteCalibration(options.out, cameras);
+  PrintSummary(result, out);
+  out << "wrote " << options.out << (options.report.empty() ? "" : " and " + options.report) << "\n";
+
+  if (in_experiment) {
+    config.Write(experiment / "df3d" / "config.toml");
+    std::vector<std::string> stage_inputs = {fs::relative(options.points2d, experiment).string()};
+    std::map<std::string, std::string> parameters = inputs.parameters;
+    parameters["initial"] = "\"" + initial_origin + "\"";
+    RecordStage(experiment, "calibrate", stage_inputs, parameters,
+                {fs::relative(options.out, experiment).string(), fs::relative(options.report, experiment).string()},
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out) {
+  auto options = std::make_shared<CalibrateCommandOptions>();
+  CLI::App* command = app.add_subcommand(
+      "calibrate",
+      "Calibrate the cameras with the fly as the target: epipolar outlier test, then Ceres bundle adjustment of "
+      "the detections (robust Huber loss, a schedule from wide to tight, priors of a tethered fly)");
+  command->add_option("experiment", options->experiment,
+                      "Experiment folder: reads df3d/pose2d/points2d.csv, writes df3d/calibration/");
+  command->add_option("--points2d", options->points2d, "Detections (points2d.csv) instead of the experiment's");
+  command->add_option("--initial", options->initial,
+                      "Initial calibration (calibration.toml); default: the rig's nominal ring of cameras");
+  command->add_option("--out", options->out, "Calibration to write");
+  command->add_option("--report", options->report, "report.json to write (default: next to --out in an experiment)");
+  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  command->add_option("--threads", options->threads, "Threads (0: every core; default: calibrate.threads)");
+  return {command, [options, &global, &out] { return RunCalibrate(*options, global, out); }};
+}
+
+}  // namespace df3d::cli
