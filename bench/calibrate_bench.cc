@@ -3,13 +3,15 @@
 //
 //   df3d_calibrate_bench real POINTS2D INITIAL_CALIBRATION
 //       calibrate with the default configuration; one line "key value" per figure
-//   df3d_calibrate_bench synth FRAMES SEED
+//   df3d_calibrate_bench synth FRAMES SEED [section.key=value ...]
 //       a synthetic fly walking forward, detections with 1 px noise and 10 % outliers, calibrated
-//       from the rough rig; accuracy against the true cameras, and of the true cameras themselves
+//       from the rough rig; accuracy against the true cameras, and of the true cameras themselves;
+//       with settings, only that configuration instead of the default variants
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "df3d/calibrate/calibrate.h"
 #include "df3d/calibrate/evaluate.h"
@@ -69,7 +71,7 @@ void PrintAccuracy(const char* name, const CalibrationAccuracy& a) {
               a.left_median, a.whole_median, a.max_centre_error, a.max_rotation_error_deg);
 }
 
-int Synth(int frames, std::uint64_t seed) {
+int Synth(int frames, std::uint64_t seed, const std::vector<std::string>& settings) {
   const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
   const synth::Recording recording = synth::MakeRecording(setup, synth::Behaviour::kForward, frames, seed);
   synth::NoisyOptions noise;
@@ -94,12 +96,13 @@ int Synth(int frames, std::uint64_t seed) {
     const char* name;
     std::vector<std::string> settings;
   };
-  const std::vector<Variant> variants = {
+  std::vector<Variant> variants = {
       {"df3d (defaults)", {}},
       {"df3d no priors", {"calibrate.bone_sigma=0", "calibrate.symmetry_sigma=0", "calibrate.static_joints="}},
       {"df3d static only", {"calibrate.bone_sigma=0", "calibrate.symmetry_sigma=0"}},
       {"df3d static+symmetry", {"calibrate.bone_sigma=0"}},
   };
+  if (!settings.empty()) variants = {{"df3d (settings given)", settings}};
   for (const auto& variant : variants) {
     Config c;
     for (const auto& s : variant.settings) c.Set(s);
@@ -119,7 +122,9 @@ int Synth(int frames, std::uint64_t seed) {
 int main(int argc, char** argv) {
   try {
     if (argc == 4 && std::string(argv[1]) == "real") return Real(argv[2], argv[3]);
-    if (argc == 4 && std::string(argv[1]) == "synth") return Synth(std::atoi(argv[2]), std::strtoull(argv[3], nullptr, 10));
+    if (argc >= 4 && std::string(argv[1]) == "synth") {
+      return Synth(std::atoi(argv[2]), std::strtoull(argv[3], nullptr, 10), {argv + 4, argv + argc});
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "df3d_calibrate_bench: %s\n", e.what());
     return 2;

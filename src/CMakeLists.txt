@@ -17,6 +17,8 @@ target_link_libraries(df3d_geometry PUBLIC df3d_util Eigen3::Eigen PRIVATE df3d_
 # --- io: experiment folder, file formats, configs --------------------------------
 # configs/*.toml are compiled in, so df3d finds its defaults wherever it runs.
 file(GLOB DF3D_CONFIG_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/*.toml)
+# An edited config re-runs CMake, so the built-in copies never go stale.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${DF3D_CONFIG_FILES})
 set(DF3D_BUILTIN_CONFIG_ENTRIES "")
 foreach(config_file ${DF3D_CONFIG_FILES})
   get_filename_component(config_name ${config_file} NAME)

@@ -20,11 +20,8 @@ using internal::BoneCost;
 using internal::PointRef;
 using internal::ReprojectionCost;
 
-struct CameraParameters {
-  std::array<double, 6> pose;  // rotation (Rodrigues), translation
-  std::array<double, kNumDistortionCoefficients> distortion;
-  std::array<double, kNumIntrinsics> intrinsics;
-};
+// One parameter block per camera (one block, not three: half the Schur complement's work).
+using CameraParameters = std::array<double, internal::kCameraBlockSize>;
 
 // Union-find over a frame's joints.
 int Root(std::vector<int>& parent, int j) {
@@ -45,7 +42,11 @@ class ProblemBuilder {
                  const BundleAdjustmentOptions& options, const CameraGroup& cameras)
       : set_(set), points_(points), skeleton_(skeleton), options_(options), cameras_(cameras) {}
 
-  BundleAdjustmentSummary Build(ceres::Problem* problem, ceres::ParameterBlockOrdering* ordering);
+  // `rotations` must be built on camera_parameters() and be the problem's evaluation callback.
+  BundleAdjustmentSummary Build(const internal::RotationCache* rotations, ceres::Problem* problem,
+                                ceres::ParameterBlockOrdering* ordering);
+  // Loads the cameras' starting values; their blocks stay where they are from then on.
+  std::vector<const double*> InitialiseCameras();
   void CopyBack(CameraGroup* cameras) const;
 
  private:
@@ -78,6 +79,7 @@ class ProblemBuilder {
   std::array<double, 3> plane_normal_{};
   double plane_offset_ = 0.0;
   std::unique_ptr<ceres::LossFunction> huber_;
+  std::unique_ptr<ceres::LossFunction> bone_loss_;
 };
 
 int ProblemBuilder::TrustedCount(const Track& track) const {
@@ -198,21 +200,28 @@ void ProblemBuilder::InitialiseBones() {
   for (int c = 0; c < classes; ++c) bone_length_[c] = Median(samples[c]);
 }
 
-BundleAdjustmentSummary ProblemBuilder::Build(ceres::Problem* problem, ceres::ParameterBlockOrdering* ordering) {
-  BundleAdjustmentSummary summary;
+std::vector<const double*> ProblemBuilder::InitialiseCameras() {
   const int num_cameras = static_cast<int>(cameras_.cameras.size());
   camera_params_.resize(num_cameras);
+  std::vector<const double*> blocks;
   for (int c = 0; c < num_cameras; ++c) {
     const Camera& camera = cameras_.cameras[c];
     auto& p = camera_params_[c];
     for (int i = 0; i < 3; ++i) {
-      p.pose[i] = camera.rotation[i];
-      p.pose[3 + i] = camera.translation[i];
+      p[internal::kRotation + i] = camera.rotation[i];
+      p[internal::kTranslation + i] = camera.translation[i];
     }
-    p.distortion = camera.distortion;
-    for (int i = 0; i < kNumIntrinsics; ++i) p.intrinsics[i] = camera.intrinsics[i];
+    for (int i = 0; i < kNumDistortionCoefficients; ++i) p[internal::kDistortion + i] = camera.distortion[i];
+    for (int i = 0; i < kNumIntrinsics; ++i) p[internal::kIntrinsics + i] = camera.intrinsics[i];
+    blocks.push_back(p.data());
   }
+  return blocks;
+}
 
+BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rotations, ceres::Problem* problem,
+                                              ceres::ParameterBlockOrdering* ordering) {
+  BundleAdjustmentSummary summary;
+  const int num_cameras = static_cast<int>(cameras_.cameras.size());
   ChooseActiveTracks();
   InitialiseStaticPoints();
   BuildBlocks();
@@ -242,6 +251,9 @@ BundleAdjustmentSummary ProblemBuilder::Build(ceres::Problem* problem, ceres::Pa
   summary.reference_camera = reference;
 
   huber_ = std::make_unique<ceres::HuberLoss>(options_.huber_px);
+  // A point that no detection pins in depth (one outlier between two cameras lands anywhere along
+  // the ray) would otherwise drag the cameras through its bones.
+  bone_loss_ = std::make_unique<ceres::CauchyLoss>(2.0);
   for (std::size_t t = 0; t < set_.tracks.size(); ++t) {
     if (!active_[t]) continue;
     const Track& track = set_.tracks[t];
@@ -261,15 +273,17 @@ BundleAdjustmentSummary ProblemBuilder::Build(ceres::Problem* problem, ceres::Pa
       if (!set_.inlier[i]) continue;
       const PointObservation& o = set_.observations[i];
       const Camera& camera = cameras_.cameras[o.camera];
-      auto& params = camera_params_[o.camera];
+      double* params = camera_params_[o.camera].data();
       if (options_.refine_intrinsics) {
         problem->AddResidualBlock(
-            new ReprojectionCost<true>(o.pixel, camera.intrinsics, camera.distortion_model, block_size, offset),
-            huber_.get(), params.pose.data(), params.distortion.data(), params.intrinsics.data(), point_block);
+            new ReprojectionCost<true>(rotations, o.camera, o.pixel, camera.intrinsics, camera.distortion_model,
+                                       block_size, offset),
+            huber_.get(), params, point_block);
       } else {
         problem->AddResidualBlock(
-            new ReprojectionCost<false>(o.pixel, camera.intrinsics, camera.distortion_model, block_size, offset),
-            huber_.get(), params.pose.data(), params.distortion.data(), point_block);
+            new ReprojectionCost<false>(rotations, o.camera, o.pixel, camera.intrinsics, camera.distortion_model,
+                                        block_size, offset),
+            huber_.get(), params, point_block);
       }
       ++summary.residuals;
     }
@@ -309,10 +323,10 @@ BundleAdjustmentSummary ProblemBuilder::Build(ceres::Problem* problem, ceres::Pa
         const int oa = sa ? 0 : track_offset_[track_of[ja]];
         const int ob = sb ? 0 : track_offset_[track_of[jb]];
         if (pa == pb) {
-          problem->AddResidualBlock(new BoneCost({size_a}, {0, oa}, {0, ob}, options_.bone_sigma), nullptr, pa,
+          problem->AddResidualBlock(new BoneCost({size_a}, {0, oa}, {0, ob}, options_.bone_sigma), bone_loss_.get(), pa,
                                     length);
         } else {
-          problem->AddResidualBlock(new BoneCost({size_a, size_b}, {0, oa}, {1, ob}, options_.bone_sigma), nullptr,
+          problem->AddResidualBlock(new BoneCost({size_a, size_b}, {0, oa}, {1, ob}, options_.bone_sigma), bone_loss_.get(),
                                     pa, pb, length);
         }
       }
@@ -353,45 +367,50 @@ BundleAdjustmentSummary ProblemBuilder::Build(ceres::Problem* problem, ceres::Pa
   }
 
   // Gauge: the reference camera's pose, and the scale of the ring.
-  problem->SetParameterBlockConstant(camera_params_[reference].pose.data());
+  const int camera_block = options_.refine_intrinsics ? internal::kCameraBlockSize : internal::kIntrinsics;
   const Eigen::Vector3d reference_centre = cameras_.cameras[reference].Center();
   std::vector<double*> scale_blocks;
   double distance = 0.0;
   for (const int c : summary.cameras_adjusted) {
     if (c == reference) continue;
-    scale_blocks.push_back(camera_params_[c].pose.data());
+    scale_blocks.push_back(camera_params_[c].data());
     distance += (cameras_.cameras[c].Center() - reference_centre).norm();
   }
   distance /= static_cast<double>(scale_blocks.size());
   if (!(distance > 1e-9)) {
     ThrowInputError("bundle adjustment: the cameras' centres coincide: the initial calibration is degenerate");
   }
-  auto* scale = new ceres::DynamicAutoDiffCostFunction<internal::ScaleResidual, 6>(
+  auto* scale = new ceres::DynamicAutoDiffCostFunction<internal::ScaleResidual, internal::kCameraBlockSize>(
       new internal::ScaleResidual(reference_centre, distance, static_cast<int>(scale_blocks.size())));
-  for (std::size_t i = 0; i < scale_blocks.size(); ++i) scale->AddParameterBlock(6);
+  for (std::size_t i = 0; i < scale_blocks.size(); ++i) scale->AddParameterBlock(camera_block);
   scale->SetNumResiduals(1);
   problem->AddResidualBlock(scale, nullptr, scale_blocks);
 
-  // Distortion (and intrinsics): free, with a prior, or held.
+  // What of each camera is held: the reference's pose, the distortion unless refined (and the
+  // radial model's unused fifth coefficient); a prior on the distortion.
   for (const int c : summary.cameras_adjusted) {
-    auto& params = camera_params_[c];
+    double* params = camera_params_[c].data();
     const Camera& camera = cameras_.cameras[c];
-    if (!options_.refine_distortion) {
-      problem->SetParameterBlockConstant(params.distortion.data());
-    } else {
-      if (camera.distortion_model == DistortionModel::kRadialXY) {
-        problem->SetManifold(params.distortion.data(), new ceres::SubsetManifold(kNumDistortionCoefficients, {4}));
-      }
-      if (options_.distortion_sigma > 0.0) {
-        const Eigen::MatrixXd a =
-            Eigen::MatrixXd::Identity(kNumDistortionCoefficients, kNumDistortionCoefficients) / options_.distortion_sigma;
-        problem->AddResidualBlock(new ceres::NormalPrior(a, Eigen::VectorXd::Zero(kNumDistortionCoefficients)), nullptr,
-                                  params.distortion.data());
-      }
+    std::vector<int> held;
+    if (c == reference) {
+      for (int i = 0; i < 6; ++i) held.push_back(i);
     }
-    ordering->AddElementToGroup(params.pose.data(), 1);
-    ordering->AddElementToGroup(params.distortion.data(), 1);
-    if (options_.refine_intrinsics) ordering->AddElementToGroup(params.intrinsics.data(), 1);
+    if (!options_.refine_distortion) {
+      for (int i = 0; i < kNumDistortionCoefficients; ++i) held.push_back(internal::kDistortion + i);
+    } else if (camera.distortion_model == DistortionModel::kRadialXY) {
+      held.push_back(internal::kDistortion + 4);
+    }
+    if (static_cast<int>(held.size()) == camera_block) {
+      problem->SetParameterBlockConstant(params);
+    } else if (!held.empty()) {
+      problem->SetManifold(params, new ceres::SubsetManifold(camera_block, held));
+    }
+    if (options_.refine_distortion && options_.distortion_sigma > 0.0) {
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kNumDistortionCoefficients, camera_block);
+      for (int i = 0; i < kNumDistortionCoefficients; ++i) a(i, internal::kDistortion + i) = 1.0 / options_.distortion_sigma;
+      problem->AddResidualBlock(new ceres::NormalPrior(a, Eigen::VectorXd::Zero(camera_block)), nullptr, params);
+    }
+    ordering->AddElementToGroup(params, 1);
   }
   for (auto& p : static_points_) {
     if (problem->HasParameterBlock(p.data())) ordering->AddElementToGroup(p.data(), 1);
@@ -413,11 +432,11 @@ void ProblemBuilder::CopyBack(CameraGroup* cameras) const {
     Camera& camera = cameras->cameras[c];
     const auto& p = camera_params_[c];
     for (int i = 0; i < 3; ++i) {
-      camera.rotation[i] = p.pose[i];
-      camera.translation[i] = p.pose[3 + i];
+      camera.rotation[i] = p[internal::kRotation + i];
+      camera.translation[i] = p[internal::kTranslation + i];
     }
-    camera.distortion = p.distortion;
-    for (int i = 0; i < kNumIntrinsics; ++i) camera.intrinsics[i] = p.intrinsics[i];
+    for (int i = 0; i < kNumDistortionCoefficients; ++i) camera.distortion[i] = p[internal::kDistortion + i];
+    for (int i = 0; i < kNumIntrinsics; ++i) camera.intrinsics[i] = p[internal::kIntrinsics + i];
   }
 }
 
@@ -438,12 +457,14 @@ BundleAdjustmentSummary AdjustBundle(const ObservationSet& set, std::span<const 
                                      CameraGroup* cameras) {
   DF3D_CHECK(points.size() == set.tracks.size());
   const auto start = std::chrono::steady_clock::now();
+  ProblemBuilder builder(set, points, skeleton, options, *cameras);
+  internal::RotationCache rotations(builder.InitialiseCameras());
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.evaluation_callback = &rotations;
   ceres::Problem problem(problem_options);
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  ProblemBuilder builder(set, points, skeleton, options, *cameras);
-  BundleAdjustmentSummary summary = builder.Build(&problem, ordering.get());
+  BundleAdjustmentSummary summary = builder.Build(&rotations, &problem, ordering.get());
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_SCHUR;
@@ -451,9 +472,8 @@ BundleAdjustmentSummary AdjustBundle(const ObservationSet& set, std::span<const 
   solver_options.max_num_iterations = options.max_iterations;
   solver_options.function_tolerance = options.function_tolerance;
   solver_options.num_threads = ResolveThreads(options.threads);
-  solver_options.logging_type = getenv("DF3D_SOLVER_PROGRESS") ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
-  solver_options.check_gradients = getenv("DF3D_CHECK_GRADIENTS") != nullptr;
-  solver_options.minimizer_progress_to_stdout = getenv("DF3D_SOLVER_PROGRESS") != nullptr;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &problem, &ceres_summary);
 

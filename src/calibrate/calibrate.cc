@@ -44,7 +44,7 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   result.cameras = initial;
   UseRadialModel(&result.cameras);
 
-  const Triangulator initial_linear(result.cameras, {.refine_iterations = 0, .subset_threshold_px = 0.0});
+  const Triangulator initial_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto before = TriangulateTracks(set, initial_linear, false, threads);
   if (CountOk(before) == 0) {
     ThrowInputError(
@@ -62,12 +62,14 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
     r.huber_px = options.adjustment.huber_px * widen;
     r.outlier_px = options.outlier_px * widen;
     const Triangulator consensus(result.cameras, {.subset_threshold_px = r.outlier_px});
-    set.inlier = epipolar_ok;
-    const auto points = TriangulateTracks(set, consensus, true, threads);
-    r.trusted = TrustUsed(epipolar_ok, points, &set);
+    const bool last = round == options.rounds - 1;
+    ObservationSet round_set = SelectFrames(set, last ? 0 : options.coarse_frames);
+    const std::vector<char> round_epipolar_ok = round_set.inlier;
+    const auto points = TriangulateTracks(round_set, consensus, true, threads);
+    r.trusted = TrustUsed(round_epipolar_ok, points, &round_set);
     BundleAdjustmentOptions adjustment = options.adjustment;
     adjustment.huber_px = r.huber_px;
-    r.adjustment = AdjustBundle(set, points, skeleton, adjustment, &result.cameras);
+    r.adjustment = AdjustBundle(round_set, points, skeleton, adjustment, &result.cameras);
     result.rounds.push_back(r);
   }
 
@@ -77,7 +79,7 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   const auto trusted_points = TriangulateTracks(set, consensus, true, threads);
   result.trusted = TrustUsed(epipolar_ok, trusted_points, &set);
   result.trusted_after = ComputeReprojectionStats(set, consensus, trusted_points, true);
-  const Triangulator final_linear(result.cameras, {.refine_iterations = 0, .subset_threshold_px = 0.0});
+  const Triangulator final_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto after = TriangulateTracks(set, final_linear, false, threads);
   result.after = ComputeReprojectionStats(set, final_linear, after, false);
 
@@ -110,6 +112,7 @@ CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton
   options.outlier_px = config.Double("calibrate.outlier_px");
   options.rounds = static_cast<int>(config.Int("calibrate.rounds"));
   options.schedule_factor = config.Double("calibrate.schedule_factor");
+  options.coarse_frames = static_cast<int>(config.Int("calibrate.coarse_frames"));
   BundleAdjustmentOptions& a = options.adjustment;
   a.huber_px = config.Double("calibrate.huber_px");
   a.refine_distortion = config.Bool("calibrate.refine_distortion");

@@ -13,73 +13,122 @@
 
 namespace df3d::internal {
 
-// Reprojection residual (pixels) of one detection. Parameter blocks: the camera's pose (rotation,
-// translation: 6), its distortion (5), [its intrinsics (4) if kFreeIntrinsics], and the block of
-// 3D points its joint belongs to (3 x joints of the block), the joint at `offset`. Derivatives by
-// forward-mode automatic differentiation over the 14 (18) values that matter.
+// A camera's parameter block: rotation (Rodrigues), translation, distortion, then the intrinsics
+// (fx, fy, cx, cy) when they are refined; without them the block is kIntrinsics long.
+inline constexpr int kRotation = 0;
+inline constexpr int kTranslation = 3;
+inline constexpr int kDistortion = 6;
+inline constexpr int kIntrinsics = kDistortion + kNumDistortionCoefficients;
+inline constexpr int kCameraBlockSize = kIntrinsics + kNumIntrinsics;
+
+// Each camera's rotation matrix and its derivatives with respect to the Rodrigues vector,
+// computed once per evaluation point (Ceres calls PrepareForEvaluation after updating the
+// parameters) instead of once per detection.
+class RotationCache : public ceres::EvaluationCallback {
+ public:
+  struct Entry {
+    Eigen::Matrix3d r;
+    std::array<Eigen::Matrix3d, 3> dr;  // dR / dw_k
+  };
+
+  // `cameras[c]` points at camera c's parameter block (rotation first).
+  explicit RotationCache(std::vector<const double*> cameras) : cameras_(std::move(cameras)), entries_(cameras_.size()) {
+    Update();
+  }
+  void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
+    if (new_evaluation_point) Update();
+  }
+  const Entry& at(int camera) const { return entries_[camera]; }
+
+ private:
+  void Update() {
+    using Jet = ceres::Jet<double, 3>;
+    for (std::size_t c = 0; c < cameras_.size(); ++c) {
+      const Jet w[3] = {Jet(cameras_[c][kRotation], 0), Jet(cameras_[c][kRotation + 1], 1),
+                        Jet(cameras_[c][kRotation + 2], 2)};
+      for (int column = 0; column < 3; ++column) {
+        Jet e[3] = {Jet(0.0), Jet(0.0), Jet(0.0)};
+        e[column] = Jet(1.0);
+        Jet out[3];
+        RotatePoint(w, e, out);
+        for (int row = 0; row < 3; ++row) {
+          entries_[c].r(row, column) = out[row].a;
+          for (int k = 0; k < 3; ++k) entries_[c].dr[k](row, column) = out[row].v[k];
+        }
+      }
+    }
+  }
+  std::vector<const double*> cameras_;
+  std::vector<Entry> entries_;
+};
+
+// Reprojection residual (pixels) of one detection. Parameter blocks: the camera's (above) and the
+// block of 3D points its joint belongs to (3 x joints of the block), the joint at `offset`.
+// Analytic derivatives by the chain rule, with the rotation from the RotationCache.
 template <bool kFreeIntrinsics>
 class ReprojectionCost : public ceres::CostFunction {
  public:
-  static constexpr int kJets = 14 + (kFreeIntrinsics ? 4 : 0);
+  static constexpr int kCameraValues = kFreeIntrinsics ? kCameraBlockSize : kIntrinsics;
 
-  ReprojectionCost(const Eigen::Vector2d& observed, const Eigen::Vector4d& intrinsics, DistortionModel model,
-                   int block_size, int offset)
-      : observed_(observed), intrinsics_(intrinsics), model_(model), offset_(offset) {
+  ReprojectionCost(const RotationCache* cache, int camera, const Eigen::Vector2d& observed,
+                   const Eigen::Vector4d& intrinsics, DistortionModel model, int block_size, int offset)
+      : cache_(cache), camera_(camera), observed_(observed), intrinsics_(intrinsics), model_(model), offset_(offset) {
     set_num_residuals(2);
-    auto& sizes = *mutable_parameter_block_sizes();
-    sizes = {6, kNumDistortionCoefficients};
-    if (kFreeIntrinsics) sizes.push_back(kNumIntrinsics);
-    sizes.push_back(block_size);
+    *mutable_parameter_block_sizes() = {kCameraValues, block_size};
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const double* pose = parameters[0];
-    const double* distortion = parameters[1];
-    const double* intrinsics = kFreeIntrinsics ? parameters[2] : intrinsics_.data();
-    const int point_block = kFreeIntrinsics ? 3 : 2;
-    const double* point = parameters[point_block] + offset_;
-    if (jacobians == nullptr) {
-      double pixel[2];
-      ProjectPoint(pose, pose + 3, intrinsics, model_, distortion, point, pixel);
-      residuals[0] = pixel[0] - observed_.x();
-      residuals[1] = pixel[1] - observed_.y();
-      return std::isfinite(residuals[0]) && std::isfinite(residuals[1]);
+    const double* camera = parameters[0];
+    const double* intrinsics = kFreeIntrinsics ? camera + kIntrinsics : intrinsics_.data();
+    const Eigen::Map<const Eigen::Vector3d> point(parameters[1] + offset_);
+    const RotationCache::Entry& rotation = cache_->at(camera_);
+    const Eigen::Vector3d p = rotation.r * point + Eigen::Map<const Eigen::Vector3d>(camera + kTranslation);
+    const double inverse_z = 1.0 / p.z();
+    const double x = p.x() * inverse_z, y = p.y() * inverse_z;
+    // Distortion, differentiated by 7 jets: x, y and the five coefficients.
+    using Jet = ceres::Jet<double, 2 + kNumDistortionCoefficients>;
+    const Jet jx(x, 0), jy(y, 1);
+    Jet k[kNumDistortionCoefficients];
+    for (int i = 0; i < kNumDistortionCoefficients; ++i) k[i] = Jet(camera[kDistortion + i], 2 + i);
+    Jet xd, yd;
+    Distort(model_, k, jx, jy, &xd, &yd);
+    residuals[0] = intrinsics[0] * xd.a + intrinsics[2] - observed_.x();
+    residuals[1] = intrinsics[1] * yd.a + intrinsics[3] - observed_.y();
+    if (!(p.z() > 0.0) || !std::isfinite(residuals[0]) || !std::isfinite(residuals[1])) return false;
+    if (jacobians == nullptr) return true;
+
+    // d residual / d p = diag(f) * d(xd, yd)/d(x, y) * d(x, y)/d p
+    Eigen::Matrix2d d_distorted;
+    d_distorted << intrinsics[0] * xd.v[0], intrinsics[0] * xd.v[1], intrinsics[1] * yd.v[0], intrinsics[1] * yd.v[1];
+    Eigen::Matrix<double, 2, 3> d_normalized;
+    d_normalized << inverse_z, 0.0, -x * inverse_z, 0.0, inverse_z, -y * inverse_z;
+    const Eigen::Matrix<double, 2, 3> d_p = d_distorted * d_normalized;
+    if (jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 2, kCameraValues, Eigen::RowMajor>> j(jacobians[0]);
+      for (int axis = 0; axis < 3; ++axis) j.col(kRotation + axis) = d_p * (rotation.dr[axis] * point);
+      j.template middleCols<3>(kTranslation) = d_p;
+      for (int i = 0; i < kNumDistortionCoefficients; ++i) {
+        j(0, kDistortion + i) = intrinsics[0] * xd.v[2 + i];
+        j(1, kDistortion + i) = intrinsics[1] * yd.v[2 + i];
+      }
+      if constexpr (kFreeIntrinsics) {
+        j.template middleCols<kNumIntrinsics>(kIntrinsics) << xd.a, 0.0, 1.0, 0.0, 0.0, yd.a, 0.0, 1.0;
+      }
     }
-    using Jet = ceres::Jet<double, kJets>;
-    Jet j_pose[6], j_distortion[kNumDistortionCoefficients], j_intrinsics[kNumIntrinsics], j_point[3];
-    for (int i = 0; i < 6; ++i) j_pose[i] = Jet(pose[i], i);
-    for (int i = 0; i < kNumDistortionCoefficients; ++i) j_distortion[i] = Jet(distortion[i], 6 + i);
-    for (int i = 0; i < 3; ++i) j_point[i] = Jet(point[i], 11 + i);
-    for (int i = 0; i < kNumIntrinsics; ++i) {
-      j_intrinsics[i] = kFreeIntrinsics ? Jet(intrinsics[i], 14 + i) : Jet(intrinsics[i]);
-    }
-    Jet pixel[2];
-    ProjectPoint(j_pose, j_pose + 3, j_intrinsics, model_, j_distortion, j_point, pixel);
-    residuals[0] = pixel[0].a - observed_.x();
-    residuals[1] = pixel[1].a - observed_.y();
-    if (!std::isfinite(residuals[0]) || !std::isfinite(residuals[1])) return false;
-    for (int r = 0; r < 2; ++r) {
-      if (jacobians[0] != nullptr) {
-        for (int i = 0; i < 6; ++i) jacobians[0][r * 6 + i] = pixel[r].v[i];
-      }
-      if (jacobians[1] != nullptr) {
-        for (int i = 0; i < kNumDistortionCoefficients; ++i) {
-          jacobians[1][r * kNumDistortionCoefficients + i] = pixel[r].v[6 + i];
-        }
-      }
-      if (kFreeIntrinsics && jacobians[2] != nullptr) {
-        for (int i = 0; i < kNumIntrinsics; ++i) jacobians[2][r * kNumIntrinsics + i] = pixel[r].v[14 + i];
-      }
-      if (double* j = jacobians[point_block]; j != nullptr) {
-        const int size = parameter_block_sizes()[point_block];
-        std::fill(j + r * size, j + (r + 1) * size, 0.0);
-        for (int i = 0; i < 3; ++i) j[r * size + offset_ + i] = pixel[r].v[11 + i];
+    if (double* j = jacobians[1]; j != nullptr) {
+      const int size = parameter_block_sizes()[1];
+      std::fill(j, j + 2 * size, 0.0);
+      const Eigen::Matrix<double, 2, 3> d_point = d_p * rotation.r;
+      for (int r = 0; r < 2; ++r) {
+        for (int i = 0; i < 3; ++i) j[r * size + offset_ + i] = d_point(r, i);
       }
     }
     return true;
   }
 
  private:
+  const RotationCache* cache_;
+  int camera_;
   Eigen::Vector2d observed_;
   Eigen::Vector4d intrinsics_;
   DistortionModel model_;
@@ -151,7 +200,7 @@ struct SymmetryResidual {
 };
 
 // The gauge's scale: the mean distance of the cameras' centres from the reference camera's
-// centre stays `distance`. Parameter blocks: the poses (6 each) of the other cameras.
+// centre stays `distance`. Parameter blocks: the other cameras' (rotation and translation first).
 struct ScaleResidual {
   ScaleResidual(const Eigen::Vector3d& reference_centre, double mean_distance, int num_cameras)
       : reference(reference_centre), distance(mean_distance), cameras(num_cameras) {}

@@ -61,6 +61,34 @@ ObservationSet GroupObservations(std::span<const Detection2D> detections, const 
   return set;
 }
 
+ObservationSet SelectFrames(const ObservationSet& set, int max_frames) {
+  std::vector<int> frames;
+  for (const Track& track : set.tracks) {
+    if (frames.empty() || frames.back() != track.frame) frames.push_back(track.frame);
+  }
+  if (max_frames <= 0 || static_cast<int>(frames.size()) <= max_frames) return set;
+  std::vector<char> chosen(frames.size(), 0);
+  for (int k = 0; k < max_frames; ++k) {
+    chosen[static_cast<std::size_t>((k + 0.5) * frames.size() / max_frames)] = 1;
+  }
+  ObservationSet subset;
+  std::size_t f = 0;
+  for (const Track& track : set.tracks) {
+    while (frames[f] != track.frame) ++f;
+    if (!chosen[f]) continue;
+    Track copy = track;
+    copy.begin = subset.num_observations();
+    subset.tracks.push_back(copy);
+    for (int i = track.begin; i < track.begin + track.count; ++i) {
+      subset.observations.push_back(set.observations[i]);
+      subset.inlier.push_back(set.inlier[i]);
+    }
+  }
+  subset.first_frame = subset.tracks.front().frame;
+  subset.last_frame = subset.tracks.back().frame;
+  return subset;
+}
+
 std::vector<TriangulatedPoint> TriangulateTracks(const ObservationSet& set, const Triangulator& triangulator,
                                                  bool inliers_only, int threads) {
   std::vector<TriangulatedPoint> points(set.tracks.size());

@@ -46,22 +46,34 @@ Eigen::Vector2d Camera::DistortNormalized(const Eigen::Vector2d& normalized) con
 
 Eigen::Vector2d Camera::UndistortNormalized(const Eigen::Vector2d& distorted) const {
   Eigen::Vector2d estimate = distorted;
-  constexpr double kStep = 1e-7;
   for (int iteration = 0; iteration < 50; ++iteration) {
     const Eigen::Vector2d residual = DistortNormalized(estimate) - distorted;
     if (residual.squaredNorm() < 1e-30) break;
-    Eigen::Matrix2d jacobian;
-    for (int axis = 0; axis < 2; ++axis) {
-      Eigen::Vector2d plus = estimate, minus = estimate;
-      plus[axis] += kStep;
-      minus[axis] -= kStep;
-      jacobian.col(axis) = (DistortNormalized(plus) - DistortNormalized(minus)) / (2.0 * kStep);
-    }
-    const Eigen::Vector2d step = jacobian.partialPivLu().solve(residual);
+    const Eigen::Vector2d step = DistortionJacobian(estimate).partialPivLu().solve(residual);
     estimate -= step;
     if (step.squaredNorm() < 1e-32) break;
   }
   return estimate;
+}
+
+Eigen::Matrix2d Camera::DistortionJacobian(const Eigen::Vector2d& normalized) const {
+  const double x = normalized.x(), y = normalized.y();
+  const double r2 = x * x + y * y;
+  const auto& k = distortion;
+  Eigen::Matrix2d j;
+  if (distortion_model == DistortionModel::kRadialXY) {
+    const double gx = k[0] + 2.0 * k[1] * r2, gy = k[2] + 2.0 * k[3] * r2;  // d(radial)/d(r2)
+    j << 1.0 + k[0] * r2 + k[1] * r2 * r2 + 2.0 * x * x * gx, 2.0 * x * y * gx,  //
+        2.0 * x * y * gy, 1.0 + k[2] * r2 + k[3] * r2 * r2 + 2.0 * y * y * gy;
+    return j;
+  }
+  // OpenCV: k1, k2, p1, p2, k3.
+  const double radial = 1.0 + k[0] * r2 + k[1] * r2 * r2 + k[4] * r2 * r2 * r2;
+  const double g = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r2 * r2;  // d(radial)/d(r2)
+  const double p1 = k[2], p2 = k[3];
+  j << radial + 2.0 * x * x * g + 2.0 * p1 * y + 6.0 * p2 * x, 2.0 * x * y * g + 2.0 * p1 * x + 2.0 * p2 * y,  //
+      2.0 * x * y * g + 2.0 * p1 * x + 2.0 * p2 * y, radial + 2.0 * y * y * g + 6.0 * p1 * y + 2.0 * p2 * x;
+  return j;
 }
 
 Eigen::Vector2d Camera::PixelToNormalized(const Eigen::Vector2d& pixel) const {

@@ -61,7 +61,8 @@ TEST(Config, TyposAndWrongTypesAreErrors) {
   ExpectError([&] { Config().MergeFile(dir / "syntax.toml"); }, "syntax.toml:1");
   ExpectError([] { Config().Set("progress.line_interval_s=fast"); }, "not a TOML value");
   ExpectError([] { Config().Set("nothing"); }, "expected section.key=value");
-  ExpectError([] { Config().Set("calibrate.huber_px=20"); }, "unknown key 'calibrate'");
+  ExpectError([] { Config().Set("calibrate.huber=20"); }, "unknown key 'calibrate.huber'");
+  ExpectError([] { Config().Set("calibrate.rounds=many"); }, "not a TOML value");
 }
 
 }  // namespace

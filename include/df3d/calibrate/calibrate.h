@@ -4,7 +4,8 @@
 //   2. rounds of robust triangulation and bundle adjustment with a schedule that starts wide and
 //      tightens: round k of R uses a Huber scale of huber_px * factor^(R-1-k) and trusts the
 //      detections within outlier_px * factor^(R-1-k) of a consensus triangulation, so a rough
-//      start can move before the loss gets tight;
+//      start can move before the loss gets tight; the rounds before the last on a subset of the
+//      frames;
 //   3. the reprojection errors before and after, per camera, of linear triangulation of every
 //      detection (what DeepFly3D reports), and of the trusted ones.
 #pragma once
@@ -26,6 +27,9 @@ struct CalibrateOptions {
   // Rounds of triangulation and adjustment, and how much wider each earlier round is.
   int rounds = 3;
   double schedule_factor = 2.0;
+  // The rounds before the last work on at most this many frames, spread over the recording (0:
+  // all): they only need to bring the cameras close; the last round uses every frame.
+  int coarse_frames = 60;
   // huber_px is the final round's scale.
   BundleAdjustmentOptions adjustment;
 };

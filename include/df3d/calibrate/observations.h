@@ -43,6 +43,10 @@ struct ObservationSet {
 ObservationSet GroupObservations(std::span<const Detection2D> detections, const CameraGroup& cameras,
                                  const std::string& origin, const std::string& calibration_origin);
 
+// The tracks of at most `max_frames` frames spread evenly over the recording (all if it has no
+// more), with their observations and inlier flags.
+ObservationSet SelectFrames(const ObservationSet& set, int max_frames);
+
 // Triangulates every track (from its inlier observations when `inliers_only`), on `threads`
 // threads (0 = every core).
 std::vector<TriangulatedPoint> TriangulateTracks(const ObservationSet& set, const Triangulator& triangulator,

@@ -39,6 +39,8 @@ struct Camera {
   Eigen::Vector2d Project(const Eigen::Vector3d& point) const;
 
   Eigen::Vector2d DistortNormalized(const Eigen::Vector2d& normalized) const;
+  // d DistortNormalized / d normalized.
+  Eigen::Matrix2d DistortionJacobian(const Eigen::Vector2d& normalized) const;
   // Inverse of DistortNormalized, by Newton's method (exact to ~1e-12 inside the image).
   Eigen::Vector2d UndistortNormalized(const Eigen::Vector2d& distorted) const;
   // Undistorted normalised coordinates of a (distorted) pixel.
