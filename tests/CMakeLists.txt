@@ -6,6 +6,7 @@ df3d_test(util parse LIBS df3d_util)
 df3d_test(util atomic_file LIBS df3d_util)
 df3d_test(util progress LIBS df3d_util)
 df3d_test(geometry camera LIBS df3d_geometry)
+df3d_test(geometry triangulation LIBS df3d_geometry)
 df3d_test(geometry skeleton_rig LIBS df3d_io)
 df3d_test(io csv_points LIBS df3d_io)
 df3d_test(io calibration LIBS df3d_io)
@@ -14,6 +15,7 @@ df3d_test(io config LIBS df3d_io)
 df3d_test(io manifest LIBS df3d_io)
 df3d_test(io experiment LIBS df3d_io opencv_imgcodecs)
 df3d_test(cli cli LIBS df3d_cli)
+df3d_test(cli calibrate_cli LIBS df3d_cli nlohmann_json::nlohmann_json)
 
 # The executable itself, as a user runs it on the real sample.
 add_test(NAME cli.df3d_info_on_sample
@@ -22,3 +24,7 @@ set_tests_properties(cli.df3d_info_on_sample PROPERTIES SKIP_RETURN_CODE 77)
 
 df3d_test(synth behaviour LIBS df3d_synth)
 df3d_test(synth synth LIBS df3d_synth opencv_imgcodecs)
+
+df3d_test(calibrate costs LIBS df3d_geometry Ceres::ceres)
+target_include_directories(calibrate_costs_test PRIVATE ${CMAKE_SOURCE_DIR}/src/calibrate)
+df3d_test(calibrate calibrate LIBS df3d_calibrate df3d_synth nlohmann_json::nlohmann_json)

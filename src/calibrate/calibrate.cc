@@ -44,6 +44,18 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   result.cameras = initial;
   UseRadialModel(&result.cameras);
 
+  // Two cameras in one place see no depth: the initial calibration is degenerate.
+  for (std::size_t a = 0; a < result.cameras.cameras.size(); ++a) {
+    for (std::size_t b = a + 1; b < result.cameras.cameras.size(); ++b) {
+      const Camera& ca = result.cameras.cameras[a];
+      const Camera& cb = result.cameras.cameras[b];
+      if ((ca.Center() - cb.Center()).norm() <= 1e-9 * (1.0 + ca.Center().norm())) {
+        ThrowInputError("calibrate: cameras {} and {} of the initial calibration are in the same place: no depth "
+                        "can be triangulated (degenerate geometry)",
+                        ca.id, cb.id);
+      }
+    }
+  }
   const Triangulator initial_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto before = TriangulateTracks(set, initial_linear, false, threads);
   if (CountOk(before) == 0) {

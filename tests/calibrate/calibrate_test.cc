@@ -1,0 +1,226 @@
+// Calibration with the fly as the target: on a synthetic fly against the truth, on DeepFly3D's
+// real sample against DeepFly3D's own result, and on bad input.
+#include "df3d/calibrate/calibrate.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "df3d/calibrate/evaluate.h"
+#include "df3d/calibrate/report.h"
+#include "df3d/calibrate/triangulate.h"
+#include "df3d/geometry/ring.h"
+#include "df3d/io/calibration.h"
+#include "df3d/synth/recording.h"
+#include "df3d/util/error.h"
+#include "testing.h"
+
+namespace df3d {
+namespace {
+
+const RigSetup& FlyRig() {
+  static const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
+  return setup;
+}
+
+struct Problem {
+  synth::Recording recording;
+  ObservationSet set;
+};
+
+// A fly walking forward; detections with 1 px noise and `outliers` of them 40-150 px off.
+Problem MakeProblem(int frames, double outliers, std::uint64_t seed) {
+  Problem p;
+  p.recording = synth::MakeRecording(FlyRig(), synth::Behaviour::kForward, frames, seed);
+  synth::NoisyOptions noise;
+  noise.outlier_rate = outliers;
+  noise.swap_rate = 0.0;
+  const auto detections = synth::NoisyDetections(p.recording.truth, FlyRig().rig, FlyRig().skeleton, noise, seed);
+  p.set = GroupObservations(detections, p.recording.rough_cameras, "points2d.csv", "rough.toml");
+  return p;
+}
+
+template <typename F>
+void ExpectInputError(F&& f, const std::string& part) {
+  try {
+    f();
+    ADD_FAILURE() << "expected an InputError containing: " << part;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+TEST(Calibrate, FromTheRoughRigMatchesTheTrueCameras) {
+  const Problem p = MakeProblem(100, 0.10, 7);
+  const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, p.recording.rough_cameras);
+  const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
+  const auto& truth = p.recording.keypoints;
+  const CalibrationAccuracy ours =
+      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton, truth, options.outlier_px);
+  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
+                                                        FlyRig().skeleton, truth, options.outlier_px);
+  const CalibrationAccuracy start = EvaluateCalibration(p.set, p.recording.rough_cameras, p.recording.true_cameras,
+                                                        FlyRig().skeleton, truth, options.outlier_px);
+  // The issue's targets: inlier RMSE within 5 % of the true cameras', per side and whole-fly
+  // median 3D error within 1.5x.
+  EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
+  EXPECT_LT(ours.right_median, 1.5 * ideal.right_median);
+  EXPECT_LT(ours.left_median, 1.5 * ideal.left_median);
+  EXPECT_LT(ours.whole_median, 1.5 * ideal.whole_median);
+  EXPECT_LT(ours.max_rotation_error_deg, 2.0);
+  // ... from a start that is far off.
+  EXPECT_GT(start.whole_median, 3.0 * ideal.whole_median);
+  EXPECT_LT(result.after.overall_mean_px, result.before.overall_mean_px);
+  EXPECT_EQ(result.rounds.size(), 3u);
+}
+
+TEST(Calibrate, WithoutThePriorsTheTwoHalvesDrift) {
+  // Only camera 3 ties the left and right halves: without what is known of a tethered fly the
+  // fit is as good per side but the halves are misplaced (why the priors are on by default).
+  const Problem p = MakeProblem(100, 0.10, 7);
+  Config config;
+  config.Set("calibrate.static_joints=");
+  config.Set("calibrate.symmetry_sigma=0");
+  const CalibrateOptions options = CalibrateOptionsFromConfig(config, FlyRig().skeleton, p.recording.rough_cameras);
+  const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
+  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
+                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
+                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  EXPECT_LT(ours.right_median, 1.5 * ideal.right_median);
+  EXPECT_GT(ours.whole_median, 3.0 * ideal.whole_median);
+}
+
+TEST(Calibrate, FromTheNominalRingToo) {
+  const Problem p = MakeProblem(60, 0.05, 11);
+  const CameraGroup nominal = NominalCameras(FlyRig().rig);
+  const ObservationSet set = [&] {
+    ObservationSet s = p.set;  // camera indices are the same: both in the rig's order
+    return s;
+  }();
+  const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
+  const CalibrationResult result = Calibrate(set, nominal, FlyRig().skeleton, options);
+  const CalibrationAccuracy ours = EvaluateCalibration(set, result.cameras, p.recording.true_cameras,
+                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal = EvaluateCalibration(set, p.recording.true_cameras, p.recording.true_cameras,
+                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
+  EXPECT_LT(ours.whole_median, 1.5 * ideal.whole_median);
+}
+
+TEST(Calibrate, EpipolarTestRejectsARowOutlier) {
+  Problem p = MakeProblem(5, 0.0, 3);
+  // Move one detection of a joint seen by three or more cameras 120 rows down.
+  int moved = -1;
+  for (const Track& track : p.set.tracks) {
+    if (track.count >= 3) {
+      moved = track.begin + 1;
+      p.set.observations[moved].pixel.y() += 120.0;
+      break;
+    }
+  }
+  ASSERT_GE(moved, 0);
+  const int rejected = RejectEpipolarOutliers(p.recording.true_cameras, {.threshold_px = 40.0}, &p.set);
+  EXPECT_EQ(rejected, 1);
+  EXPECT_EQ(p.set.inlier[moved], 0);
+}
+
+TEST(Calibrate, RealSampleBeatsDeepFly3D) {
+  DF3D_REQUIRE_SAMPLE(sample);
+  const CameraGroup initial = ReadCalibration(sample / "calibration_initial.toml");
+  const auto detections = ReadPoints2D(sample / "points2d.csv", FlyRig().skeleton);
+  const ObservationSet set = GroupObservations(detections, initial, "points2d.csv", "calibration_initial.toml");
+  const CalibrationResult result =
+      Calibrate(set, initial, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, initial));
+  // DeepFly3D's own calibration gives 2.94 px on these detections (linear triangulation of every
+  // detection); the issue asks for no camera worse than 3.3 px.
+  EXPECT_LE(result.after.overall_mean_px, 2.94);
+  for (const auto& camera : result.per_camera) {
+    if (camera.detections > 0) {
+      EXPECT_LE(camera.mean_after_px, 3.3) << "camera " << camera.id;
+    }
+  }
+  EXPECT_EQ(result.after.total, 1590);
+  // Camera 3 has no detections: left as it was, with a warning.
+  EXPECT_FALSE(result.per_camera[3].adjusted);
+  EXPECT_EQ(result.cameras.cameras[3].rotation, initial.cameras[3].rotation);
+  ASSERT_EQ(result.warnings.size(), 1u);
+  EXPECT_NE(result.warnings[0].find("camera 3"), std::string::npos);
+
+  const nlohmann::json report = nlohmann::json::parse(FormatCalibrationReport(result, {"p", "i", "o", {}}));
+  EXPECT_EQ(report["cameras"].size(), 7u);
+  EXPECT_TRUE(report["cameras"][3]["mean_after_px"].is_null());
+  EXPECT_NEAR(report["reprojection"]["after"]["mean_px"].get<double>(), result.after.overall_mean_px, 1e-12);
+  EXPECT_EQ(report["rounds"].size(), 3u);
+}
+
+TEST(Calibrate, BadInputIsNamed) {
+  const CameraGroup nominal = NominalCameras(FlyRig().rig);
+  CameraGroup six = nominal;
+  six.cameras.pop_back();
+  const std::vector<Detection2D> detections = {{0, 6, 0, 100.0, 100.0, 1.0}, {0, 5, 0, 100.0, 100.0, 1.0}};
+  ExpectInputError([&] { GroupObservations(detections, six, "d.csv", "c.toml"); },
+                   "d.csv: camera 6 has detections (frame 0) but c.toml has no camera 6");
+  const std::vector<Detection2D> twice = {{0, 1, 0, 100.0, 100.0, 1.0}, {0, 1, 0, 101.0, 100.0, 1.0}};
+  ExpectInputError([&] { GroupObservations(twice, nominal, "d.csv", "c.toml"); },
+                   "frame 0, camera 1, joint 0 is detected twice");
+  const std::vector<Detection2D> nan = {{2, 1, 4, std::nan(""), 100.0, 1.0}};
+  ExpectInputError([&] { GroupObservations(nan, nominal, "d.csv", "c.toml"); }, "frame 2, camera 1, joint 4");
+
+  // Every joint seen by one camera only: nothing to triangulate.
+  const std::vector<Detection2D> single = {{0, 1, 0, 400.0, 200.0, 1.0}, {0, 2, 1, 400.0, 200.0, 1.0}};
+  const ObservationSet set = GroupObservations(single, nominal, "d.csv", "c.toml");
+  const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
+  ExpectInputError([&] { Calibrate(set, nominal, FlyRig().skeleton, options); }, "no joint can be triangulated");
+
+  // All cameras in one place: degenerate.
+  const Problem p = MakeProblem(5, 0.0, 3);
+  CameraGroup collapsed = p.recording.true_cameras;
+  for (auto& camera : collapsed.cameras) {
+    camera.translation = collapsed.cameras[0].translation;
+    camera.rotation = collapsed.cameras[0].rotation;
+  }
+  ExpectInputError([&] { Calibrate(p.set, collapsed, FlyRig().skeleton, options); },
+                   "cameras 0 and 1 of the initial calibration are in the same place");
+
+  Config bad;
+  bad.Set("calibrate.static_joints=*_knee");
+  ExpectInputError([&] { CalibrateOptionsFromConfig(bad, FlyRig().skeleton, nominal); }, "'*_knee' matches no joint");
+  Config reference;
+  reference.Set("calibrate.reference_camera=9");
+  ExpectInputError([&] { CalibrateOptionsFromConfig(reference, FlyRig().skeleton, nominal); },
+                   "calibrate.reference_camera = 9: no such camera");
+}
+
+TEST(Triangulate, PointsOfARecording) {
+  const Problem p = MakeProblem(20, 0.0, 5);
+  TriangulateOptions options;
+  options.triangulation.subset_threshold_px = 30.0;
+  options.frames = 20;
+  const TriangulateResult result =
+      TriangulateDetections(p.set, p.recording.true_cameras, FlyRig().skeleton, options);
+  EXPECT_EQ(result.points.num_frames(), 20);
+  EXPECT_GT(result.triangulated, 0.9 * result.tracks);
+  EXPECT_LT(result.stats.overall_mean_px, 2.0);
+  std::vector<double> errors;
+  for (int f = 0; f < 20; ++f) {
+    for (int j = 0; j < FlyRig().skeleton.num_joints(); ++j) {
+      if (result.points.ncams(f, j) == 0) {
+        EXPECT_TRUE(std::isnan(result.points.x(f, j)));
+        continue;
+      }
+      errors.push_back((result.points.Position(f, j) - p.recording.keypoints[f][j]).norm());
+      EXPECT_GE(result.points.ncams(f, j), 2);
+    }
+  }
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.05);
+  ExpectInputError([&] {
+    TriangulateOptions short_options = options;
+    short_options.frames = 10;
+    TriangulateDetections(p.set, p.recording.true_cameras, FlyRig().skeleton, short_options);
+  }, "detections of frame 19, but the experiment has frames 0..9");
+}
+
+}  // namespace
+}  // namespace df3d

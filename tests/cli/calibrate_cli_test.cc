@@ -1,0 +1,131 @@
+// `df3d calibrate` and `df3d triangulate` as a user runs them: on a synthetic experiment, on the
+// real sample, and on bad input (exit code 2, a message naming the file and camera, nothing lost).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "df3d/cli/cli.h"
+#include "df3d/io/calibration.h"
+#include "df3d/io/manifest.h"
+#include "df3d/util/atomic_file.h"
+#include "df3d/util/hash.h"
+#include "testing.h"
+
+namespace df3d {
+namespace {
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+Result RunDf3d(std::vector<std::string> args) {
+  args.insert(args.begin(), "df3d");
+  std::vector<const char*> argv;
+  for (const auto& arg : args) argv.push_back(arg.c_str());
+  std::ostringstream out, err;
+  Result result;
+  result.code = cli::Main(static_cast<int>(argv.size()), argv.data(), out, err);
+  result.out = out.str();
+  result.err = err.str();
+  return result;
+}
+
+bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// A synthetic experiment without images: truth, rough calibration, noisy detections.
+fs::path MakeExperiment(const testing::TempDir& dir) {
+  const fs::path exp = dir / "exp";
+  const Result synth = RunDf3d({"-q", "synth", "--out", exp.string(), "--frames", "30", "--no-images",
+                                "--detections", "noisy", "--seed", "4"});
+  EXPECT_EQ(synth.code, 0) << synth.err;
+  return exp;
+}
+
+TEST(CalibrateCli, CalibratesAndTriangulatesAnExperiment) {
+  testing::TempDir dir;
+  const fs::path exp = MakeExperiment(dir);
+  const Result calibrate = RunDf3d({"-q", "calibrate", exp.string(), "--initial", (exp / "calibration_rough.toml").string()});
+  ASSERT_EQ(calibrate.code, 0) << calibrate.err;
+  EXPECT_TRUE(Contains(calibrate.out, "epipolar outliers")) << calibrate.out;
+  const CameraGroup cameras = ReadCalibration(exp / "df3d" / "calibration" / "calibration.toml");
+  EXPECT_EQ(cameras.cameras.size(), 7u);
+  const nlohmann::json report = nlohmann::json::parse(ReadTextFile(exp / "df3d" / "calibration" / "report.json"));
+  EXPECT_LT(report["reprojection"]["after"]["mean_px"].get<double>(),
+            report["reprojection"]["before"]["mean_px"].get<double>());
+  EXPECT_TRUE(fs::exists(exp / "df3d" / "config.toml"));
+  const Manifest manifest = Manifest::Load(exp / "df3d" / "manifest.json");
+  ASSERT_NE(manifest.Find("calibrate"), nullptr);
+  EXPECT_EQ(CheckStage(manifest, "calibrate", exp).state, StageState::kDone);
+  EXPECT_NE(manifest.Find("pose2d"), nullptr);  // what synth recorded is kept
+
+  const Result triangulate = RunDf3d({"-q", "triangulate", exp.string()});
+  ASSERT_EQ(triangulate.code, 0) << triangulate.err;
+  EXPECT_TRUE(Contains(triangulate.out, "(30 frames)")) << triangulate.out;
+  EXPECT_TRUE(fs::exists(exp / "df3d" / "pose3d" / "points3d.csv"));
+  EXPECT_NE(Manifest::Load(exp / "df3d" / "manifest.json").Find("triangulate"), nullptr);
+
+  // New detections make the calibration stale.
+  testing::WriteFile(exp / "df3d" / "pose2d" / "points2d.csv",
+                     ReadTextFile(exp / "df3d" / "pose2d" / "points2d.csv") + "29,3,LF_tarsus_tip,1,1,0.5\n");
+  EXPECT_EQ(CheckStage(Manifest::Load(exp / "df3d" / "manifest.json"), "calibrate", exp).state, StageState::kStale);
+}
+
+TEST(CalibrateCli, StandaloneOnTheRealSample) {
+  DF3D_REQUIRE_SAMPLE(sample);
+  testing::TempDir dir;
+  const Result result = RunDf3d({"-q", "calibrate", "--points2d", (sample / "points2d.csv").string(), "--initial",
+                                 (sample / "calibration_initial.toml").string(), "--out", (dir / "c.toml").string(),
+                                 "--report", (dir / "r.json").string()});
+  ASSERT_EQ(result.code, 0) << result.err;
+  const nlohmann::json report = nlohmann::json::parse(ReadTextFile(dir / "r.json"));
+  EXPECT_LE(report["reprojection"]["after"]["mean_px"].get<double>(), 2.94);
+  // The result loads back and triangulates the sample as well.
+  const Result triangulate = RunDf3d({"-q", "triangulate", "--points2d", (sample / "points2d.csv").string(),
+                                      "--calibration", (dir / "c.toml").string(), "--out", (dir / "p.csv").string(),
+                                      "--subset-threshold", "0"});
+  ASSERT_EQ(triangulate.code, 0) << triangulate.err;
+  EXPECT_TRUE(Contains(triangulate.out, "570 of 570 points triangulated")) << triangulate.out;
+}
+
+TEST(CalibrateCli, BadInputExitsWithTwoAndKeepsWhatWasThere) {
+  testing::TempDir dir;
+  const fs::path exp = MakeExperiment(dir);
+  ASSERT_EQ(RunDf3d({"-q", "calibrate", exp.string()}).code, 0);  // from the rig's nominal ring
+  const fs::path calibration = exp / "df3d" / "calibration" / "calibration.toml";
+  const std::string before = HashFile(calibration);
+
+  // An initial calibration without camera 6.
+  CameraGroup six = ReadCalibration(exp / "calibration_rough.toml");
+  six.cameras.pop_back();
+  WriteCalibration(dir / "six.toml", six);
+  const Result missing_camera = RunDf3d({"calibrate", exp.string(), "--initial", (dir / "six.toml").string()});
+  EXPECT_EQ(missing_camera.code, 2);
+  EXPECT_TRUE(Contains(missing_camera.err, "six.toml")) << missing_camera.err;
+  EXPECT_TRUE(Contains(missing_camera.err, "camera 6")) << missing_camera.err;
+  const Result standalone = RunDf3d({"calibrate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(),
+                                     "--initial", (dir / "six.toml").string(), "--out", (dir / "x.toml").string()});
+  EXPECT_EQ(standalone.code, 2);
+  EXPECT_TRUE(Contains(standalone.err, "camera 6 has detections (frame 0) but")) << standalone.err;
+  EXPECT_FALSE(fs::exists(dir / "x.toml"));
+
+  EXPECT_EQ(RunDf3d({"calibrate"}).code, 2);
+  const Result no_file = RunDf3d({"calibrate", "--points2d", (dir / "none.csv").string(), "--out", "x.toml"});
+  EXPECT_EQ(no_file.code, 2);
+  EXPECT_TRUE(Contains(no_file.err, "none.csv: no such file")) << no_file.err;
+  testing::WriteFile(dir / "nan.csv", "frame,camera,joint,x,y,score\n0,1,RF_coxa_femur,nan,3,1\n");
+  const Result nan = RunDf3d({"calibrate", "--points2d", (dir / "nan.csv").string(), "--out", "x.toml"});
+  EXPECT_EQ(nan.code, 2);
+  EXPECT_TRUE(Contains(nan.err, "nan.csv:2")) << nan.err;
+  const Result no_calibration = RunDf3d({"triangulate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(),
+                                         "--calibration", (dir / "none.toml").string(), "--out", "p.csv"});
+  EXPECT_EQ(no_calibration.code, 2);
+  EXPECT_TRUE(Contains(no_calibration.err, "none.toml: no such file")) << no_calibration.err;
+
+  EXPECT_EQ(HashFile(calibration), before);
+}
+
+}  // namespace
+}  // namespace df3d
