@@ -98,9 +98,9 @@ int Synth(int frames, std::uint64_t seed, const std::vector<std::string>& settin
   };
   std::vector<Variant> variants = {
       {"df3d (defaults)", {}},
-      {"df3d no priors", {"calibrate.bone_sigma=0", "calibrate.symmetry_sigma=0", "calibrate.static_joints="}},
-      {"df3d static only", {"calibrate.bone_sigma=0", "calibrate.symmetry_sigma=0"}},
-      {"df3d static+symmetry", {"calibrate.bone_sigma=0"}},
+      {"df3d no priors", {"calibrate.symmetry_sigma=0", "calibrate.static_joints="}},
+      {"df3d static only", {"calibrate.symmetry_sigma=0"}},
+      {"df3d + bone lengths", {"calibrate.bone_sigma=0.02"}},
   };
   if (!settings.empty()) variants = {{"df3d (settings given)", settings}};
   for (const auto& variant : variants) {
