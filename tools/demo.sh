@@ -1,14 +1,25 @@
 #!/usr/bin/env bash
 # Sets up the machine, builds df3d and runs it on the bundled defaults: a synthetic optogenetic
-# trial it makes (build/demo), and DeepFly3D's real sample at ../shared/data/deepfly3d-sample
-# (or the folder given).
+# trial it makes (build/demo), calibrated from the rig's nominal ring and triangulated; then
+# DeepFly3D's real sample at ../shared/data/deepfly3d-sample (or the folder given), calibrated
+# from its rough calibration into build/demo-sample (the sample itself is never written to).
 #   tools/demo.sh [EXPERIMENT]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 experiment=${1:-../shared/data/deepfly3d-sample}
 tools/install-deps.sh
 tools/build.sh release
-build/release/df3d --version
-build/release/df3d synth --out build/demo --behaviour trial --genotype MDN --detections candidates --force
-build/release/df3d info build/demo
-build/release/df3d info "$experiment"
+df3d=build/release/df3d
+$df3d --version
+$df3d synth --out build/demo --behaviour trial --genotype MDN --detections candidates --force
+$df3d info build/demo
+$df3d calibrate build/demo
+$df3d triangulate build/demo
+$df3d info "$experiment"
+if [ -f "$experiment/points2d.csv" ] && [ -f "$experiment/calibration_initial.toml" ]; then
+  mkdir -p build/demo-sample
+  $df3d calibrate --points2d "$experiment/points2d.csv" --initial "$experiment/calibration_initial.toml" \
+    --out build/demo-sample/calibration.toml --report build/demo-sample/report.json
+  $df3d triangulate --points2d "$experiment/points2d.csv" --calibration build/demo-sample/calibration.toml \
+    --out build/demo-sample/points3d.csv
+fi

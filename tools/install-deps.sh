@@ -11,7 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
   libfftw3-dev libgtest-dev libgmock-dev
   python3-scipy python3-sklearn python3-pandas python3-toml
-  ffmpeg bc
+  ffmpeg bc time
 )
 
 missing=()

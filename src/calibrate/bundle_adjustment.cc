@@ -42,7 +42,8 @@ class ProblemBuilder {
                  const BundleAdjustmentOptions& options, const CameraGroup& cameras)
       : set_(set), points_(points), skeleton_(skeleton), options_(options), cameras_(cameras) {}
 
-  // `rotations` must be built on camera_parameters() and be the problem's evaluation callback.
+  // `rotations` must be built on the blocks InitialiseCameras() returned, and be the problem's
+  // evaluation callback.
   BundleAdjustmentSummary Build(const internal::RotationCache* rotations, ceres::Problem* problem,
                                 ceres::ParameterBlockOrdering* ordering);
   // Loads the cameras' starting values; their blocks stay where they are from then on.
@@ -399,6 +400,11 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
       for (int i = 0; i < kNumDistortionCoefficients; ++i) held.push_back(internal::kDistortion + i);
     } else if (camera.distortion_model == DistortionModel::kRadialXY) {
       held.push_back(internal::kDistortion + 4);
+    }
+    if (options_.refine_intrinsics) {
+      // The principal point: on a telephoto lens moving it looks like turning the camera.
+      held.push_back(internal::kIntrinsics + 2);
+      held.push_back(internal::kIntrinsics + 3);
     }
     if (static_cast<int>(held.size()) == camera_block) {
       problem->SetParameterBlockConstant(params);

@@ -56,6 +56,18 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
       }
     }
   }
+  if (options.adjustment.refine_intrinsics) {
+    for (const Camera& camera : result.cameras.cameras) {
+      if (camera.intrinsics[0] > 10.0 * camera.width) {
+        result.warnings.push_back(fmt::format(
+            "refine_intrinsics: camera {} is telephoto (f = {:.0f} px): focal length and distance barely differ in "
+            "what the detections show, so the fit can match them while the 3D shape is off; hold the focal lengths "
+            "unless they are unknown",
+            camera.id, camera.intrinsics[0]));
+        break;
+      }
+    }
+  }
   const Triangulator initial_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto before = TriangulateTracks(set, initial_linear, false, threads);
   if (CountOk(before) == 0) {
@@ -64,6 +76,17 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
         "in front of them (check that the detections and the calibration belong together)");
   }
   result.before = ComputeReprojectionStats(set, initial_linear, before, false);
+  std::vector<int> detected(skeleton.num_joints(), 0), triangulated(skeleton.num_joints(), 0);
+  for (std::size_t t = 0; t < set.tracks.size(); ++t) {
+    ++detected.at(set.tracks[t].joint);
+    triangulated[set.tracks[t].joint] += before[t].ok;
+  }
+  for (int j = 0; j < skeleton.num_joints(); ++j) {
+    if (detected[j] > 0 && triangulated[j] == 0) {
+      result.warnings.push_back(fmt::format("joint {} is never seen by two cameras: its {} detections take no part",
+                                            skeleton.joint_name(j), detected[j]));
+    }
+  }
 
   result.epipolar_outliers = RejectEpipolarOutliers(result.cameras, options.epipolar, &set);
   const std::vector<char> epipolar_ok = set.inlier;

@@ -108,6 +108,29 @@ TEST(Calibrate, FromTheNominalRingToo) {
   EXPECT_LT(ours.whole_median, 1.5 * ideal.whole_median);
 }
 
+TEST(Calibrate, FreeFocalLengthsFitTheDetectionsButNotTheShape) {
+  // Focal lengths 1 % off and refined: the detections are fitted as well as by the true cameras,
+  // but on this telephoto rig focal length and distance trade off, and the 3D shape is off (why
+  // they are held by default, and why a warning says so).
+  const Problem p = MakeProblem(60, 0.05, 13);
+  CameraGroup start = p.recording.true_cameras;
+  for (auto& camera : start.cameras) camera.intrinsics.head<2>() *= 1.01;
+  Config config;
+  config.Set("calibrate.refine_intrinsics=true");
+  const CalibrateOptions options = CalibrateOptionsFromConfig(config, FlyRig().skeleton, start);
+  const CalibrationResult result = Calibrate(p.set, start, FlyRig().skeleton, options);
+  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
+                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
+                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
+  EXPECT_NE(result.cameras.cameras[1].intrinsics[0], start.cameras[1].intrinsics[0]);
+  EXPECT_EQ(result.cameras.cameras[1].intrinsics[2], start.cameras[1].intrinsics[2]);  // principal point held
+  bool warned = false;
+  for (const auto& w : result.warnings) warned |= w.find("focal length and distance") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 TEST(Calibrate, EpipolarTestRejectsARowOutlier) {
   Problem p = MakeProblem(5, 0.0, 3);
   // Move one detection of a joint seen by three or more cameras 120 rows down.
@@ -167,6 +190,20 @@ TEST(Calibrate, BadInputIsNamed) {
   const std::vector<Detection2D> nan = {{2, 1, 4, std::nan(""), 100.0, 1.0}};
   ExpectInputError([&] { GroupObservations(nan, nominal, "d.csv", "c.toml"); }, "frame 2, camera 1, joint 4");
 
+  // A joint seen by one camera only is named.
+  {
+    const Problem p = MakeProblem(10, 0.0, 3);
+    std::vector<Detection2D> some;
+    for (const auto& d : synth::NoisyDetections(p.recording.truth, FlyRig().rig, FlyRig().skeleton, {}, 3)) {
+      if (d.joint != 4 || d.camera == 1) some.push_back(d);  // RF_tarsus_tip in camera 1 only
+    }
+    const ObservationSet set = GroupObservations(some, p.recording.true_cameras, "d.csv", "c.toml");
+    const CalibrationResult result = Calibrate(set, p.recording.true_cameras, FlyRig().skeleton,
+                                               CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
+    bool named = false;
+    for (const auto& w : result.warnings) named |= w.find("joint RF_tarsus_tip is never seen by two cameras") == 0;
+    EXPECT_TRUE(named);
+  }
   // Every joint seen by one camera only: nothing to triangulate.
   const std::vector<Detection2D> single = {{0, 1, 0, 400.0, 200.0, 1.0}, {0, 2, 1, 400.0, 200.0, 1.0}};
   const ObservationSet set = GroupObservations(single, nominal, "d.csv", "c.toml");

@@ -27,7 +27,8 @@ struct BundleAdjustmentOptions {
   double huber_px = 20.0;
   // Refine each camera's distortion (the paper's radial model with separate x/y coefficients).
   bool refine_distortion = true;
-  // Refine each camera's focal lengths and principal point (usually known; off by default).
+  // Refine each camera's focal lengths (usually known; off by default). The principal point stays:
+  // at f = 16,000 px moving it is indistinguishable from turning the camera.
   bool refine_intrinsics = false;
   // Zero-mean Gaussian prior on the distortion coefficients (their standard deviation): on a
   // telephoto rig distortion is barely observable, and this keeps it from absorbing noise.
