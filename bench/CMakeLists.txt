@@ -4,3 +4,6 @@ target_link_libraries(df3d_io_bench PRIVATE df3d_io df3d_warnings)
 
 add_executable(df3d_calibrate_bench calibrate_bench.cc)
 target_link_libraries(df3d_calibrate_bench PRIVATE df3d_calibrate df3d_synth df3d_warnings)
+
+add_executable(df3d_correct_bench correct_bench.cc)
+target_link_libraries(df3d_correct_bench PRIVATE df3d_correct df3d_synth df3d_warnings)

@@ -47,6 +47,10 @@ target_link_libraries(df3d_calibrate
   PUBLIC df3d_io
   PRIVATE df3d_warnings Ceres::ceres nlohmann_json::nlohmann_json)
 
+# --- correct: pictorial structures (max-sum on the skeleton), priors, flagged frames ---
+add_library(df3d_correct STATIC correct/candidates.cc correct/correct.cc correct/pictorial.cc correct/priors.cc)
+target_link_libraries(df3d_correct PUBLIC df3d_io PRIVATE df3d_warnings nlohmann_json::nlohmann_json)
+
 # --- synth: synthetic fly, behaviours, renderer (tests, demos, benchmarks) ------
 add_library(df3d_synth STATIC
   synth/behaviour.cc synth/detections.cc synth/fly.cc synth/recording.cc synth/render.cc synth/scene.cc

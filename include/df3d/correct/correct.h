@@ -1,0 +1,60 @@
+// The correct stage: pictorial structures over a whole recording (frames in parallel), bone
+// priors learned from its confident frames, the corrected 2D detections, and the frames to look
+// at (the active-learning list of what to annotate next).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "df3d/correct/pictorial.h"
+#include "df3d/io/config.h"
+#include "df3d/io/config_files.h"
+#include "df3d/io/points3d.h"
+
+namespace df3d {
+
+struct CorrectOptions {
+  PictorialOptions pictorial;
+  PriorOptions priors;
+  // A frame is flagged when this many (camera, joint) views have no candidate near the pose.
+  int flag_min_views = 2;
+  // Consensus threshold of the plain triangulation the priors are learned from.
+  double subset_threshold_px = 30.0;
+  int threads = 0;  // 0: every core
+};
+
+struct FlaggedFrame {
+  int frame = 0;
+  // (camera id, joint) views without a candidate near the corrected pose.
+  std::vector<std::pair<int, int>> views;
+};
+
+struct JointCorrection {
+  int detections = 0;  // heatmaps with candidates, of cameras that see the joint, in frames it was found
+  int changed = 0;     // another candidate than the strongest was chosen
+  int dropped = 0;     // no candidate near the pose: the view no longer counts
+};
+
+struct CorrectionResult {
+  Points3D points;
+  std::vector<Detection2D> corrected;  // points2d_corrected.csv
+  std::vector<FlaggedFrame> flagged;   // most views first
+  std::vector<BonePrior> priors;
+  std::vector<JointCorrection> per_joint;
+  double seconds = 0.0;
+};
+
+// `cameras` in the rig's order. Throws InputError if the candidates' cameras or frames do not fit.
+CorrectionResult Correct(const CandidateArray& candidates, const CameraGroup& cameras, const RigSetup& setup,
+                         const CorrectOptions& options);
+
+// The [correct] section of `config`.
+CorrectOptions CorrectOptionsFromConfig(const Config& config);
+
+// flagged_frames.csv: `frame,views,cameras,joints` (cameras and joints space-separated, paired).
+void WriteFlaggedFrames(const std::filesystem::path& path, const std::vector<FlaggedFrame>& flagged,
+                        const Skeleton& skeleton);
+std::string FormatCorrectionReport(const CorrectionResult& result, const Skeleton& skeleton);
+
+}  // namespace df3d
