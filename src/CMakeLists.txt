@@ -67,9 +67,9 @@ if(DF3D_WITH_TORCH)
 endif()
 
 # --- cli: one function per subcommand; main.cc only dispatches ------------------
-add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/info_command.cc
-  cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)
-target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
+add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/correct_command.cc
+  cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_correct df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
 if(DF3D_WITH_TORCH)
   target_link_libraries(df3d_cli PRIVATE df3d_pose2d)
   target_compile_definitions(df3d_cli PRIVATE DF3D_WITH_TORCH=1)

@@ -32,7 +32,7 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
 
   const std::vector<Command> commands = {AddInfoCommand(app, global, out),        AddSynthCommand(app, global, out),
                                          AddCalibrateCommand(app, global, out),   AddTriangulateCommand(app, global, out),
-                                         AddConfigCommand(app, global, out)};
+                                         AddCorrectCommand(app, global, out),     AddConfigCommand(app, global, out)};
 
   try {
     app.parse(argc, argv);

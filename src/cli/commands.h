@@ -35,6 +35,7 @@ Command AddConfigCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
 Command AddSynthCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 
 // "df3d X.Y.Z" and the versions of the libraries it was built with.
 std::string VersionText();

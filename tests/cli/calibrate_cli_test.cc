@@ -127,5 +127,40 @@ TEST(CalibrateCli, BadInputExitsWithTwoAndKeepsWhatWasThere) {
   EXPECT_EQ(HashFile(calibration), before);
 }
 
+TEST(CorrectCli, CorrectsAnExperimentAfterCalibration) {
+  testing::TempDir dir;
+  const fs::path exp = dir / "exp";
+  ASSERT_EQ(RunDf3d({"-q", "synth", "--out", exp.string(), "--frames", "20", "--no-images", "--detections",
+                     "candidates", "--seed", "2"}).code,
+            0);
+  // Without a calibration: a clear error, nothing written.
+  const Result early = RunDf3d({"correct", exp.string()});
+  EXPECT_EQ(early.code, 2);
+  EXPECT_TRUE(Contains(early.err, "calibration.toml: no such file")) << early.err;
+  EXPECT_FALSE(fs::exists(exp / "df3d" / "pose3d"));
+
+  const Result correct = RunDf3d({"-q", "correct", exp.string(), "--calibration", (exp / "truth" / "calibration.toml").string()});
+  ASSERT_EQ(correct.code, 0) << correct.err;
+  EXPECT_TRUE(Contains(correct.out, "20 frames:")) << correct.out;
+  for (const char* file : {"points3d.csv", "points2d_corrected.csv", "flagged_frames.csv", "report.json"}) {
+    EXPECT_TRUE(fs::exists(exp / "df3d" / "pose3d" / file)) << file;
+  }
+  const nlohmann::json report = nlohmann::json::parse(ReadTextFile(exp / "df3d" / "pose3d" / "report.json"));
+  EXPECT_GT(report["changed"].get<int>(), 0);
+  EXPECT_EQ(report["joints"].size(), 38u);
+  const Manifest manifest = Manifest::Load(exp / "df3d" / "manifest.json");
+  EXPECT_EQ(CheckStage(manifest, "correct", exp).state, StageState::kDone);
+
+  // A calibration without camera 2: named, exit 2, the outputs already there stay.
+  const std::string before = HashFile(exp / "df3d" / "pose3d" / "points3d.csv");
+  CameraGroup six = ReadCalibration(exp / "truth" / "calibration.toml");
+  six.cameras.erase(six.cameras.begin() + 2);
+  WriteCalibration(dir / "six.toml", six);
+  const Result missing = RunDf3d({"correct", exp.string(), "--calibration", (dir / "six.toml").string()});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_TRUE(Contains(missing.err, "six.toml: no camera 2")) << missing.err;
+  EXPECT_EQ(HashFile(exp / "df3d" / "pose3d" / "points3d.csv"), before);
+}
+
 }  // namespace
 }  // namespace df3d

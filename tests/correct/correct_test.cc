@@ -1,0 +1,164 @@
+// Pictorial structures on synthetic candidates with the distractors of a real network: wrong
+// argmax detections are corrected, right ones kept, 3D improves, bad input is never invented.
+#include "df3d/correct/correct.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "df3d/io/npy.h"
+#include "df3d/synth/recording.h"
+#include "df3d/util/error.h"
+#include "testing.h"
+
+namespace df3d {
+namespace {
+
+const RigSetup& FlyRig() {
+  static const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
+  return setup;
+}
+
+struct Problem {
+  synth::Recording recording;
+  CandidateArray candidates;
+};
+
+Problem MakeProblem(int frames, std::uint64_t seed) {
+  Problem p;
+  p.recording = synth::MakeRecording(FlyRig(), synth::Behaviour::kForward, frames, seed);
+  const synth::Candidates made = synth::MakeCandidates(p.recording.truth, FlyRig().rig, FlyRig().skeleton, {}, seed);
+  p.candidates = CandidateArray(static_cast<int>(made.shape[0]), static_cast<int>(made.shape[1]),
+                                static_cast<int>(made.shape[2]), static_cast<int>(made.shape[3]), made.values);
+  return p;
+}
+
+TEST(Correct, FixesWrongArgmaxAndKeepsTheRightOnes) {
+  const Problem p = MakeProblem(150, 2);
+  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  std::map<std::tuple<int, int, int>, Eigen::Vector2d> chosen;
+  for (const auto& d : result.corrected) chosen[{d.frame, FlyRig().rig.CameraIndex(d.camera), d.joint}] = {d.x, d.y};
+  int wrong = 0, fixed = 0, right = 0, broken = 0;
+  for (int f = 0; f < p.candidates.frames(); ++f) {
+    for (int c = 0; c < p.candidates.cameras(); ++c) {
+      for (int j = 0; j < p.candidates.joints(); ++j) {
+        if (p.candidates.Count(c, f, j) == 0) continue;
+        const float* peak = p.candidates.Peaks(c, f, j);
+        const Eigen::Vector2d truth = p.recording.truth.pixel[p.recording.truth.Index(f, c, j)];
+        const auto it = chosen.find({f, c, j});
+        const bool now_right = it != chosen.end() && (it->second - truth).norm() <= 35.0;
+        if ((Eigen::Vector2d(peak[0], peak[1]) - truth).norm() <= 35.0) {
+          ++right;
+          broken += !now_right;
+        } else {
+          ++wrong;
+          fixed += now_right;
+        }
+      }
+    }
+  }
+  ASSERT_GT(wrong, 200);
+  // The targets: >= 90 % of the wrong ones corrected, <= 0.5 % of the right ones broken.
+  EXPECT_GE(fixed, 0.9 * wrong) << fixed << " of " << wrong;
+  EXPECT_LE(broken, 0.005 * right) << broken << " of " << right;
+
+  // 3D: below plain triangulation of the argmax, for every joint type (mean error).
+  const Triangulator plain(p.recording.true_cameras);
+  std::map<std::string, std::pair<double, double>> sums;
+  std::map<std::string, int> n;
+  for (int f = 0; f < p.candidates.frames(); ++f) {
+    for (int j = 0; j < p.candidates.joints(); ++j) {
+      std::vector<PointObservation> obs;
+      for (int c = 0; c < p.candidates.cameras(); ++c) {
+        if (!FlyRig().visible(c, j) || p.candidates.Count(c, f, j) == 0) continue;
+        const float* peak = p.candidates.Peaks(c, f, j);
+        obs.push_back({c, {peak[0], peak[1]}, peak[2]});
+      }
+      const auto t = plain.Triangulate(obs);
+      if (!t.ok || result.points.ncams(f, j) == 0) continue;
+      const std::string name = FlyRig().skeleton.joint_name(j);
+      std::string type = name.substr(name.find('_') + 1);
+      if (type.rfind("stripe", 0) == 0) type = "stripe";
+      sums[type].first += (t.position - p.recording.keypoints[f][j]).norm();
+      sums[type].second += (result.points.Position(f, j) - p.recording.keypoints[f][j]).norm();
+      ++n[type];
+    }
+  }
+  EXPECT_EQ(sums.size(), 7u);
+  for (const auto& [type, s] : sums) EXPECT_LT(s.second, s.first) << type;
+  EXPECT_FALSE(result.priors.empty());
+}
+
+TEST(Correct, AnAnnotationIsTheOnlyCandidate) {
+  Problem p = MakeProblem(20, 4);
+  // Annotate a point 3 px from the truth where the argmax is wrong.
+  Detection2D annotation{};
+  bool found = false;
+  for (int f = 0; f < 20 && !found; ++f) {
+    for (int c = 0; c < p.candidates.cameras() && !found; ++c) {
+      for (int j = 0; j < p.candidates.joints() && !found; ++j) {
+        if (p.candidates.Count(c, f, j) == 0) continue;
+        const Eigen::Vector2d truth = p.recording.truth.pixel[p.recording.truth.Index(f, c, j)];
+        const float* peak = p.candidates.Peaks(c, f, j);
+        if ((Eigen::Vector2d(peak[0], peak[1]) - truth).norm() > 35.0) {
+          annotation = {f, FlyRig().rig.cameras[c].id, j, truth.x() + 3.0, truth.y(), 1.0};
+          found = true;
+        }
+      }
+    }
+  }
+  ASSERT_TRUE(found);
+  ApplyAnnotations({&annotation, 1}, FlyRig().rig, "annotations.csv", &p.candidates);
+  EXPECT_EQ(p.candidates.Count(FlyRig().rig.CameraIndex(annotation.camera), annotation.frame, annotation.joint), 1);
+  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  bool used = false;
+  for (const auto& d : result.corrected) {
+    if (d.frame == annotation.frame && d.camera == annotation.camera && d.joint == annotation.joint) {
+      used = std::abs(d.x - annotation.x) < 1e-3 && std::abs(d.y - annotation.y) < 1e-3 && d.score == 1.0;
+    }
+  }
+  EXPECT_TRUE(used);
+  const Detection2D outside{99, 1, 0, 1.0, 1.0, 1.0};
+  try {
+    ApplyAnnotations({&outside, 1}, FlyRig().rig, "annotations.csv", &p.candidates);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("annotations.csv: frame 99, camera 1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Correct, MissingCandidatesGiveMissingJointsNeverInventedOnes) {
+  Problem p = MakeProblem(10, 6);
+  const int frame = 3, joint = FlyRig().skeleton.JointIndex("RF_tarsus_tip");
+  // Every camera but one loses its candidates for this joint (NaN values), and in frame 4 a NaN
+  // score hides one camera's only candidates.
+  for (int c = 1; c < p.candidates.cameras(); ++c) {
+    float* peaks = p.candidates.MutablePeaks(c, frame, joint);
+    for (int i = 0; i < p.candidates.peaks() * 3; ++i) peaks[i] = std::nanf("");
+  }
+  const int camera0 = 0;
+  p.candidates.MutablePeaks(camera0, frame + 1, joint)[2] = std::nanf("");
+  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  for (const auto& d : result.corrected) EXPECT_FALSE(d.frame == frame + 1 && d.joint == joint && d.camera == 0);
+  EXPECT_TRUE(std::isnan(result.points.x(frame, joint)));
+  EXPECT_EQ(result.points.ncams(frame, joint), 0);
+  for (const auto& d : result.corrected) EXPECT_FALSE(d.frame == frame && d.joint == joint);
+  // The other joints of the frame are still there.
+  EXPECT_GT(result.points.ncams(frame, FlyRig().skeleton.JointIndex("RF_tibia_tarsus")), 1);
+}
+
+TEST(Correct, ReadingRejectsAWrongShape) {
+  testing::TempDir dir;
+  const std::vector<float> values(6 * 2 * 38 * 10 * 3, 0.0f);
+  WriteNpy(dir / "candidates.npy", {6, 2, 38, 10, 3}, values.data());
+  try {
+    ReadCandidates(dir / "candidates.npy", FlyRig().rig, FlyRig().skeleton);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("shape (6, 2, 38, 10, 3), expected (cameras = 7"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace df3d
