@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up the machine, builds df3d and runs it on the bundled defaults: a synthetic optogenetic
-# trial it makes (build/demo), calibrated from the rig's nominal ring and triangulated; then
+# trial it makes (build/demo), calibrated from the rig's nominal ring, triangulated and corrected
+# (pictorial structures); then
 # DeepFly3D's real sample at ../shared/data/deepfly3d-sample (or the folder given), calibrated
 # from its rough calibration into build/demo-sample (the sample itself is never written to).
 #   tools/demo.sh [EXPERIMENT]
@@ -15,6 +16,7 @@ $df3d synth --out build/demo --behaviour trial --genotype MDN --detections candi
 $df3d info build/demo
 $df3d calibrate build/demo
 $df3d triangulate build/demo
+$df3d correct build/demo
 $df3d info "$experiment"
 if [ -f "$experiment/points2d.csv" ] && [ -f "$experiment/calibration_initial.toml" ]; then
   mkdir -p build/demo-sample
