@@ -51,8 +51,8 @@ int Real(const char* points2d, const char* initial_file) {
   const auto start = std::chrono::steady_clock::now();
   const CalibrationResult result = Calibrate(set, initial, setup.skeleton, options);
   const double seconds = Seconds(start);
-  std::printf("frames %d\npoints %zu\nobservations %d\n", set.last_frame - set.first_frame + 1, set.tracks.size(),
-              set.num_observations());
+  std::printf("frames %d\npoints %zu\nobservations %d\n", set.last_frame - set.first_frame + 1,
+              set.tracks.size(), set.num_observations());
   std::printf("calibrate_seconds %.4f\nbefore_mean_px %.4f\nafter_mean_px %.4f\n", seconds,
               result.before.overall_mean_px, result.after.overall_mean_px);
   for (const auto& c : result.per_camera) {
@@ -80,16 +80,17 @@ int Synth(int frames, std::uint64_t seed, const std::vector<std::string>& settin
   const auto detections = synth::NoisyDetections(recording.truth, setup.rig, setup.skeleton, noise, seed);
   const ObservationSet set = GroupObservations(detections, recording.rough_cameras, "synthetic", "rough");
   Config config;
-  const CalibrateOptions options = CalibrateOptionsFromConfig(config, setup.skeleton, recording.rough_cameras);
+  const CalibrateOptions options =
+      CalibrateOptionsFromConfig(config, setup.skeleton, recording.rough_cameras);
   const double outlier_px = options.outlier_px;
 
   std::printf("synthetic fly, %d frames, seed %llu: %d detections (1 px noise, 10 %% outliers)\n", frames,
               static_cast<unsigned long long>(seed), set.num_observations());
-  std::printf("%-22s %10s %10s %10s %10s %12s %10s\n", "cameras", "inl_rmse", "right_med", "left_med", "whole_med",
-              "centre_err", "rot_deg");
+  std::printf("%-22s %10s %10s %10s %10s %12s %10s\n", "cameras", "inl_rmse", "right_med", "left_med",
+              "whole_med", "centre_err", "rot_deg");
   const auto& truth = recording.keypoints;
-  PrintAccuracy("true", EvaluateCalibration(set, recording.true_cameras, recording.true_cameras, setup.skeleton,
-                                            truth, outlier_px));
+  PrintAccuracy("true", EvaluateCalibration(set, recording.true_cameras, recording.true_cameras,
+                                            setup.skeleton, truth, outlier_px));
   PrintAccuracy("rough (start)", EvaluateCalibration(set, recording.rough_cameras, recording.true_cameras,
                                                      setup.skeleton, truth, outlier_px));
   struct Variant {
@@ -110,8 +111,8 @@ int Synth(int frames, std::uint64_t seed, const std::vector<std::string>& settin
     const auto start = std::chrono::steady_clock::now();
     const CalibrationResult result = Calibrate(set, recording.rough_cameras, setup.skeleton, o);
     const double seconds = Seconds(start);
-    PrintAccuracy(variant.name, EvaluateCalibration(set, result.cameras, recording.true_cameras, setup.skeleton,
-                                                    truth, outlier_px));
+    PrintAccuracy(variant.name, EvaluateCalibration(set, result.cameras, recording.true_cameras,
+                                                    setup.skeleton, truth, outlier_px));
     std::printf("%-22s %.3f s\n", "", seconds);
   }
   return 0;

@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
   const synth::Recording rec = synth::MakeRecording(setup, synth::Behaviour::kForward, frames, seed);
   const synth::Candidates made = synth::MakeCandidates(rec.truth, setup.rig, skeleton, {}, seed);
   const CandidateArray candidates(static_cast<int>(made.shape[0]), static_cast<int>(made.shape[1]),
-                                  static_cast<int>(made.shape[2]), static_cast<int>(made.shape[3]), made.values);
+                                  static_cast<int>(made.shape[2]), static_cast<int>(made.shape[3]),
+                                  made.values);
   Config config;
   for (int i = 3; i < argc; ++i) config.Set(argv[i]);
   const CorrectOptions options = CorrectOptionsFromConfig(config);
@@ -44,7 +45,8 @@ int main(int argc, char** argv) {
 
   // 2D: argmax against truth, and what correct chose.
   std::map<std::tuple<int, int, int>, Eigen::Vector2d> chosen;
-  for (const auto& d : result.corrected) chosen[{d.frame, setup.rig.CameraIndex(d.camera), d.joint}] = {d.x, d.y};
+  for (const auto& d : result.corrected)
+    chosen[{d.frame, setup.rig.CameraIndex(d.camera), d.joint}] = {d.x, d.y};
   long wrong = 0, fixed = 0, wrong_dropped = 0, right = 0, broken = 0, right_dropped = 0;
   for (int f = 0; f < frames; ++f) {
     for (int c = 0; c < candidates.cameras(); ++c) {
@@ -68,13 +70,16 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("synthetic fly, %d frames, seed %llu: %ld heatmaps, argmax wrong (> 35 px) in %ld (%.1f %%)\n", frames,
-              static_cast<unsigned long long>(seed), wrong + right, wrong, 100.0 * wrong / (wrong + right));
+  std::printf("synthetic fly, %d frames, seed %llu: %ld heatmaps, argmax wrong (> 35 px) in %ld (%.1f %%)\n",
+              frames, static_cast<unsigned long long>(seed), wrong + right, wrong,
+              100.0 * wrong / (wrong + right));
   std::printf("%-40s %10s\n", "measure", "value");
   std::printf("%-40s %9.2f%%\n", "wrong argmax corrected", 100.0 * fixed / std::max(1L, wrong));
-  std::printf("%-40s %9.2f%%\n", "wrong argmax dropped (no row)", 100.0 * wrong_dropped / std::max(1L, wrong));
+  std::printf("%-40s %9.2f%%\n", "wrong argmax dropped (no row)",
+              100.0 * wrong_dropped / std::max(1L, wrong));
   std::printf("%-40s %9.3f%%\n", "right argmax broken (now > 35 px)", 100.0 * broken / std::max(1L, right));
-  std::printf("%-40s %9.3f%%\n", "right argmax dropped (no row)", 100.0 * right_dropped / std::max(1L, right));
+  std::printf("%-40s %9.3f%%\n", "right argmax dropped (no row)",
+              100.0 * right_dropped / std::max(1L, right));
   std::printf("%-40s %10.0f\n", "frames per second", frames / seconds);
   std::printf("%-40s %10zu\n", "flagged frames", result.flagged.size());
 
@@ -109,8 +114,8 @@ int main(int argc, char** argv) {
       for (const double x : v) s += x;
       return s / v.size();
     };
-    std::printf("%-16s %14.4f %14.4f %14.4f %14.4f\n", type.c_str(), median(e.first), median(e.second), mean(e.first),
-                mean(e.second));
+    std::printf("%-16s %14.4f %14.4f %14.4f %14.4f\n", type.c_str(), median(e.first), median(e.second),
+                mean(e.first), mean(e.second));
   }
   return 0;
 }

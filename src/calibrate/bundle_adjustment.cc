@@ -38,8 +38,8 @@ double Median(std::vector<double> values) {
 // Everything the problem's parameter blocks point into; it must outlive the solve.
 class ProblemBuilder {
  public:
-  ProblemBuilder(const ObservationSet& set, std::span<const TriangulatedPoint> points, const Skeleton& skeleton,
-                 const BundleAdjustmentOptions& options, const CameraGroup& cameras)
+  ProblemBuilder(const ObservationSet& set, std::span<const TriangulatedPoint> points,
+                 const Skeleton& skeleton, const BundleAdjustmentOptions& options, const CameraGroup& cameras)
       : set_(set), points_(points), skeleton_(skeleton), options_(options), cameras_(cameras) {}
 
   // `rotations` must be built on the blocks InitialiseCameras() returned, and be the problem's
@@ -96,12 +96,14 @@ void ProblemBuilder::ChooseActiveTracks() {
   for (std::size_t t = 0; t < set_.tracks.size(); ++t) {
     const Track& track = set_.tracks[t];
     // A static joint's detections all constrain the one point; others need a point seen twice.
-    active_[t] = is_static_[track.joint] ? TrustedCount(track) >= 1 : points_[t].ok && TrustedCount(track) >= 2;
+    active_[t] =
+        is_static_[track.joint] ? TrustedCount(track) >= 1 : points_[t].ok && TrustedCount(track) >= 2;
   }
 }
 
 void ProblemBuilder::InitialiseStaticPoints() {
-  static_points_.assign(skeleton_.num_joints(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  static_points_.assign(skeleton_.num_joints(),
+                        Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   std::vector<std::array<std::vector<double>, 3>> samples(skeleton_.num_joints());
   for (std::size_t t = 0; t < set_.tracks.size(); ++t) {
     const int j = set_.tracks[t].joint;
@@ -132,7 +134,8 @@ void ProblemBuilder::BuildBlocks() {
     std::size_t end = t;
     std::fill(track_of.begin(), track_of.end(), -1);
     while (end < set_.tracks.size() && set_.tracks[end].frame == set_.tracks[t].frame) {
-      if (active_[end] && !is_static_[set_.tracks[end].joint]) track_of[set_.tracks[end].joint] = static_cast<int>(end);
+      if (active_[end] && !is_static_[set_.tracks[end].joint])
+        track_of[set_.tracks[end].joint] = static_cast<int>(end);
       ++end;
     }
     std::iota(parent.begin(), parent.end(), 0);
@@ -193,7 +196,8 @@ void ProblemBuilder::InitialiseBones() {
     }
     for (std::size_t b = 0; b < bones.size(); ++b) {
       const int ta = track_of[bones[b].first], tb = track_of[bones[b].second];
-      if (ta >= 0 && tb >= 0) samples[bone_class_[b]].push_back((points_[ta].position - points_[tb].position).norm());
+      if (ta >= 0 && tb >= 0)
+        samples[bone_class_[b]].push_back((points_[ta].position - points_[tb].position).norm());
     }
     t = end;
   }
@@ -219,7 +223,8 @@ std::vector<const double*> ProblemBuilder::InitialiseCameras() {
   return blocks;
 }
 
-BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rotations, ceres::Problem* problem,
+BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rotations,
+                                              ceres::Problem* problem,
                                               ceres::ParameterBlockOrdering* ordering) {
   BundleAdjustmentSummary summary;
   const int num_cameras = static_cast<int>(cameras_.cameras.size());
@@ -241,11 +246,13 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
     if (per_camera[c] > 0) summary.cameras_adjusted.push_back(c);
   }
   if (summary.cameras_adjusted.size() < 2) {
-    ThrowInputError("bundle adjustment: {} camera(s) have trusted detections of points seen twice; at least 2 are needed",
-                    summary.cameras_adjusted.size());
+    ThrowInputError(
+        "bundle adjustment: {} camera(s) have trusted detections of points seen twice; at least 2 are needed",
+        summary.cameras_adjusted.size());
   }
   int reference = options_.reference_camera;
-  if (reference < 0) reference = static_cast<int>(std::max_element(per_camera.begin(), per_camera.end()) - per_camera.begin());
+  if (reference < 0)
+    reference = static_cast<int>(std::max_element(per_camera.begin(), per_camera.end()) - per_camera.begin());
   if (reference >= num_cameras || per_camera[reference] == 0) {
     ThrowInputError("bundle adjustment: reference camera index {} has no trusted detections", reference);
   }
@@ -276,15 +283,13 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
       const Camera& camera = cameras_.cameras[o.camera];
       double* params = camera_params_[o.camera].data();
       if (options_.refine_intrinsics) {
-        problem->AddResidualBlock(
-            new ReprojectionCost<true>(rotations, o.camera, o.pixel, camera.intrinsics, camera.distortion_model,
-                                       block_size, offset),
-            huber_.get(), params, point_block);
+        problem->AddResidualBlock(new ReprojectionCost<true>(rotations, o.camera, o.pixel, camera.intrinsics,
+                                                             camera.distortion_model, block_size, offset),
+                                  huber_.get(), params, point_block);
       } else {
-        problem->AddResidualBlock(
-            new ReprojectionCost<false>(rotations, o.camera, o.pixel, camera.intrinsics, camera.distortion_model,
-                                        block_size, offset),
-            huber_.get(), params, point_block);
+        problem->AddResidualBlock(new ReprojectionCost<false>(rotations, o.camera, o.pixel, camera.intrinsics,
+                                                              camera.distortion_model, block_size, offset),
+                                  huber_.get(), params, point_block);
       }
       ++summary.residuals;
     }
@@ -324,11 +329,11 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
         const int oa = sa ? 0 : track_offset_[track_of[ja]];
         const int ob = sb ? 0 : track_offset_[track_of[jb]];
         if (pa == pb) {
-          problem->AddResidualBlock(new BoneCost({size_a}, {0, oa}, {0, ob}, options_.bone_sigma), bone_loss_.get(), pa,
-                                    length);
+          problem->AddResidualBlock(new BoneCost({size_a}, {0, oa}, {0, ob}, options_.bone_sigma),
+                                    bone_loss_.get(), pa, length);
         } else {
-          problem->AddResidualBlock(new BoneCost({size_a, size_b}, {0, oa}, {1, ob}, options_.bone_sigma), bone_loss_.get(),
-                                    pa, pb, length);
+          problem->AddResidualBlock(new BoneCost({size_a, size_b}, {0, oa}, {1, ob}, options_.bone_sigma),
+                                    bone_loss_.get(), pa, pb, length);
         }
       }
       t = end;
@@ -356,10 +361,10 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
       for (int i = 0; i < 3; ++i) plane_normal_[i] = normal[i];
       plane_offset_ = normal.dot(midpoint);
       for (const auto& [a, b] : pairs) {
-        problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<internal::SymmetryResidual, 4, 3, 1, 3, 3>(
-                new internal::SymmetryResidual(options_.symmetry_sigma)),
-            nullptr, plane_normal_.data(), &plane_offset_, static_points_[a].data(), static_points_[b].data());
+        problem->AddResidualBlock(new ceres::AutoDiffCostFunction<internal::SymmetryResidual, 4, 3, 1, 3, 3>(
+                                      new internal::SymmetryResidual(options_.symmetry_sigma)),
+                                  nullptr, plane_normal_.data(), &plane_offset_, static_points_[a].data(),
+                                  static_points_[b].data());
       }
       problem->SetManifold(plane_normal_.data(), new ceres::SphereManifold<3>());
       ordering->AddElementToGroup(plane_normal_.data(), 1);
@@ -379,7 +384,8 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
   }
   distance /= static_cast<double>(scale_blocks.size());
   if (!(distance > 1e-9)) {
-    ThrowInputError("bundle adjustment: the cameras' centres coincide: the initial calibration is degenerate");
+    ThrowInputError(
+        "bundle adjustment: the cameras' centres coincide: the initial calibration is degenerate");
   }
   auto* scale = new ceres::DynamicAutoDiffCostFunction<internal::ScaleResidual, internal::kCameraBlockSize>(
       new internal::ScaleResidual(reference_centre, distance, static_cast<int>(scale_blocks.size())));
@@ -413,8 +419,10 @@ BundleAdjustmentSummary ProblemBuilder::Build(const internal::RotationCache* rot
     }
     if (options_.refine_distortion && options_.distortion_sigma > 0.0) {
       Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kNumDistortionCoefficients, camera_block);
-      for (int i = 0; i < kNumDistortionCoefficients; ++i) a(i, internal::kDistortion + i) = 1.0 / options_.distortion_sigma;
-      problem->AddResidualBlock(new ceres::NormalPrior(a, Eigen::VectorXd::Zero(camera_block)), nullptr, params);
+      for (int i = 0; i < kNumDistortionCoefficients; ++i)
+        a(i, internal::kDistortion + i) = 1.0 / options_.distortion_sigma;
+      problem->AddResidualBlock(new ceres::NormalPrior(a, Eigen::VectorXd::Zero(camera_block)), nullptr,
+                                params);
     }
     ordering->AddElementToGroup(params, 1);
   }

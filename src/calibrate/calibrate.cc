@@ -1,18 +1,20 @@
 #include "df3d/calibrate/calibrate.h"
 
+#include <fmt/core.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fmt/core.h>
 
-#include "df3d/util/error.h"
 #include "df3d/io/config.h"
+#include "df3d/util/error.h"
 
 namespace df3d {
 namespace {
 
 // Trusts exactly the detections a consensus triangulation used, among those that passed the
 // epipolar test.
-int TrustUsed(const std::vector<char>& epipolar_ok, std::span<const TriangulatedPoint> points, ObservationSet* set) {
+int TrustUsed(const std::vector<char>& epipolar_ok, std::span<const TriangulatedPoint> points,
+              ObservationSet* set) {
   int trusted = 0;
   for (std::size_t t = 0; t < set->tracks.size(); ++t) {
     const Track& track = set->tracks[t];
@@ -50,25 +52,29 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
       const Camera& ca = result.cameras.cameras[a];
       const Camera& cb = result.cameras.cameras[b];
       if ((ca.Center() - cb.Center()).norm() <= 1e-9 * (1.0 + ca.Center().norm())) {
-        ThrowInputError("calibrate: cameras {} and {} of the initial calibration are in the same place: no depth "
-                        "can be triangulated (degenerate geometry)",
-                        ca.id, cb.id);
+        ThrowInputError(
+            "calibrate: cameras {} and {} of the initial calibration are in the same place: no depth "
+            "can be triangulated (degenerate geometry)",
+            ca.id, cb.id);
       }
     }
   }
   if (options.adjustment.refine_intrinsics) {
     for (const Camera& camera : result.cameras.cameras) {
       if (camera.intrinsics[0] > 10.0 * camera.width) {
-        result.warnings.push_back(fmt::format(
-            "refine_intrinsics: camera {} is telephoto (f = {:.0f} px): focal length and distance barely differ in "
-            "what the detections show, so the fit can match them while the 3D shape is off; hold the focal lengths "
-            "unless they are unknown",
-            camera.id, camera.intrinsics[0]));
+        result.warnings.push_back(
+            fmt::format("refine_intrinsics: camera {} is telephoto (f = {:.0f} px): focal length and "
+                        "distance barely differ in "
+                        "what the detections show, so the fit can match them while the 3D shape is off; hold "
+                        "the focal lengths "
+                        "unless they are unknown",
+                        camera.id, camera.intrinsics[0]));
         break;
       }
     }
   }
-  const Triangulator initial_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
+  const Triangulator initial_linear(
+      result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto before = TriangulateTracks(set, initial_linear, false, threads);
   if (CountOk(before) == 0) {
     ThrowInputError(
@@ -83,8 +89,9 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   }
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     if (detected[j] > 0 && triangulated[j] == 0) {
-      result.warnings.push_back(fmt::format("joint {} is never seen by two cameras: its {} detections take no part",
-                                            skeleton.joint_name(j), detected[j]));
+      result.warnings.push_back(
+          fmt::format("joint {} is never seen by two cameras: its {} detections take no part",
+                      skeleton.joint_name(j), detected[j]));
     }
   }
 
@@ -114,13 +121,16 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   const auto trusted_points = TriangulateTracks(set, consensus, true, threads);
   result.trusted = TrustUsed(epipolar_ok, trusted_points, &set);
   result.trusted_after = ComputeReprojectionStats(set, consensus, trusted_points, true);
-  const Triangulator final_linear(result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
+  const Triangulator final_linear(
+      result.cameras, {.refine_iterations = 0, .weight_by_score = false, .subset_threshold_px = 0.0});
   const auto after = TriangulateTracks(set, final_linear, false, threads);
   result.after = ComputeReprojectionStats(set, final_linear, after, false);
 
   std::vector<int> trusted_per_camera(result.cameras.cameras.size(), 0);
-  for (int i = 0; i < set.num_observations(); ++i) trusted_per_camera[set.observations[i].camera] += set.inlier[i];
-  const auto& adjusted = result.rounds.empty() ? std::vector<int>{} : result.rounds.back().adjustment.cameras_adjusted;
+  for (int i = 0; i < set.num_observations(); ++i)
+    trusted_per_camera[set.observations[i].camera] += set.inlier[i];
+  const auto& adjusted =
+      result.rounds.empty() ? std::vector<int>{} : result.rounds.back().adjustment.cameras_adjusted;
   for (std::size_t c = 0; c < result.cameras.cameras.size(); ++c) {
     CameraCalibrationReport report;
     report.id = result.cameras.cameras[c].id;
@@ -131,9 +141,9 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
     report.mean_after_px = result.after.mean_px[c];
     report.trusted_mean_after_px = result.trusted_after.mean_px[c];
     if (!report.adjusted) {
-      result.warnings.push_back(
-          fmt::format("camera {} has {} trusted detections of points seen twice: left as in the initial calibration",
-                      report.id, report.trusted));
+      result.warnings.push_back(fmt::format(
+          "camera {} has {} trusted detections of points seen twice: left as in the initial calibration",
+          report.id, report.trusted));
     }
     result.per_camera.push_back(report);
   }
@@ -141,7 +151,8 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
   return result;
 }
 
-CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton& skeleton, const CameraGroup& cameras) {
+CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton& skeleton,
+                                            const CameraGroup& cameras) {
   CalibrateOptions options;
   options.epipolar.threshold_px = config.Double("calibrate.epipolar_threshold_px");
   options.outlier_px = config.Double("calibrate.outlier_px");
@@ -153,7 +164,8 @@ CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton
   a.refine_distortion = config.Bool("calibrate.refine_distortion");
   a.refine_intrinsics = config.Bool("calibrate.refine_intrinsics");
   a.distortion_sigma = config.Double("calibrate.distortion_sigma");
-  a.static_joints = MatchJoints(skeleton, config.String("calibrate.static_joints"), "calibrate.static_joints");
+  a.static_joints =
+      MatchJoints(skeleton, config.String("calibrate.static_joints"), "calibrate.static_joints");
   a.bone_sigma = config.Double("calibrate.bone_sigma");
   a.symmetry_sigma = config.Double("calibrate.symmetry_sigma");
   a.max_iterations = static_cast<int>(config.Int("calibrate.max_iterations"));
@@ -166,9 +178,11 @@ CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton
     }
     if (a.reference_camera < 0) ThrowInputError("calibrate.reference_camera = {}: no such camera", reference);
   }
-  if (options.rounds < 1 || options.schedule_factor < 1.0 || !(a.huber_px > 0.0) || !(options.outlier_px > 0.0)) {
+  if (options.rounds < 1 || options.schedule_factor < 1.0 || !(a.huber_px > 0.0) ||
+      !(options.outlier_px > 0.0)) {
     ThrowInputError(
-        "calibrate: rounds must be >= 1, schedule_factor >= 1, huber_px and outlier_px > 0 (got {}, {}, {}, {})",
+        "calibrate: rounds must be >= 1, schedule_factor >= 1, huber_px and outlier_px > 0 (got {}, {}, {}, "
+        "{})",
         options.rounds, options.schedule_factor, a.huber_px, options.outlier_px);
   }
   return options;

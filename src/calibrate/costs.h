@@ -32,7 +32,8 @@ class RotationCache : public ceres::EvaluationCallback {
   };
 
   // `cameras[c]` points at camera c's parameter block (rotation first).
-  explicit RotationCache(std::vector<const double*> cameras) : cameras_(std::move(cameras)), entries_(cameras_.size()) {
+  explicit RotationCache(std::vector<const double*> cameras)
+      : cameras_(std::move(cameras)), entries_(cameras_.size()) {
     Update();
   }
   void PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) override {
@@ -72,7 +73,12 @@ class ReprojectionCost : public ceres::CostFunction {
 
   ReprojectionCost(const RotationCache* cache, int camera, const Eigen::Vector2d& observed,
                    const Eigen::Vector4d& intrinsics, DistortionModel model, int block_size, int offset)
-      : cache_(cache), camera_(camera), observed_(observed), intrinsics_(intrinsics), model_(model), offset_(offset) {
+      : cache_(cache),
+        camera_(camera),
+        observed_(observed),
+        intrinsics_(intrinsics),
+        model_(model),
+        offset_(offset) {
     set_num_residuals(2);
     *mutable_parameter_block_sizes() = {kCameraValues, block_size};
   }
@@ -99,7 +105,8 @@ class ReprojectionCost : public ceres::CostFunction {
 
     // d residual / d p = diag(f) * d(xd, yd)/d(x, y) * d(x, y)/d p
     Eigen::Matrix2d d_distorted;
-    d_distorted << intrinsics[0] * xd.v[0], intrinsics[0] * xd.v[1], intrinsics[1] * yd.v[0], intrinsics[1] * yd.v[1];
+    d_distorted << intrinsics[0] * xd.v[0], intrinsics[0] * xd.v[1], intrinsics[1] * yd.v[0],
+        intrinsics[1] * yd.v[1];
     Eigen::Matrix<double, 2, 3> d_normalized;
     d_normalized << inverse_z, 0.0, -x * inverse_z, 0.0, inverse_z, -y * inverse_z;
     const Eigen::Matrix<double, 2, 3> d_p = d_distorted * d_normalized;

@@ -15,11 +15,13 @@ double Median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-double MedianErrorAfterFit(const std::vector<Eigen::Vector3d>& estimated, const std::vector<Eigen::Vector3d>& truth) {
+double MedianErrorAfterFit(const std::vector<Eigen::Vector3d>& estimated,
+                           const std::vector<Eigen::Vector3d>& truth) {
   if (estimated.size() < 3) return std::numeric_limits<double>::quiet_NaN();
   const Similarity s = FitSimilarity(estimated, truth);
   std::vector<double> errors;
-  for (std::size_t i = 0; i < estimated.size(); ++i) errors.push_back((s.Apply(estimated[i]) - truth[i]).norm());
+  for (std::size_t i = 0; i < estimated.size(); ++i)
+    errors.push_back((s.Apply(estimated[i]) - truth[i]).norm());
   return Median(errors);
 }
 
@@ -42,8 +44,8 @@ Similarity FitSimilarity(const std::vector<Eigen::Vector3d>& from, const std::ve
 
 CalibrationAccuracy EvaluateCalibration(const ObservationSet& set, const CameraGroup& cameras,
                                         const CameraGroup& true_cameras, const Skeleton& skeleton,
-                                        const std::vector<std::vector<Eigen::Vector3d>>& truth, double outlier_px,
-                                        int threads) {
+                                        const std::vector<std::vector<Eigen::Vector3d>>& truth,
+                                        double outlier_px, int threads) {
   DF3D_CHECK(cameras.cameras.size() == true_cameras.cameras.size());
   const Triangulator triangulator(cameras, {.subset_threshold_px = outlier_px});
   const std::vector<TriangulatedPoint> points = TriangulateTracks(set, triangulator, false, threads);

@@ -19,7 +19,8 @@ constexpr std::size_t kChunk = 512;
 ObservationSet GroupObservations(std::span<const Detection2D> detections, const CameraGroup& cameras,
                                  const std::string& origin, const std::string& calibration_origin) {
   std::unordered_map<int, int> camera_index;
-  for (std::size_t i = 0; i < cameras.cameras.size(); ++i) camera_index[cameras.cameras[i].id] = static_cast<int>(i);
+  for (std::size_t i = 0; i < cameras.cameras.size(); ++i)
+    camera_index[cameras.cameras[i].id] = static_cast<int>(i);
 
   std::vector<int> order(detections.size());
   std::iota(order.begin(), order.end(), 0);
@@ -29,8 +30,8 @@ ObservationSet GroupObservations(std::span<const Detection2D> detections, const 
                       d.frame, calibration_origin, d.camera);
     }
     if (!std::isfinite(d.x) || !std::isfinite(d.y)) {
-      ThrowInputError("{}: frame {}, camera {}, joint {}: the detection is not a finite pixel", origin, d.frame,
-                      d.camera, d.joint);
+      ThrowInputError("{}: frame {}, camera {}, joint {}: the detection is not a finite pixel", origin,
+                      d.frame, d.camera, d.joint);
     }
   }
   std::sort(order.begin(), order.end(), [&](int a, int b) {
@@ -48,7 +49,8 @@ ObservationSet GroupObservations(std::span<const Detection2D> detections, const 
     if (set.tracks.empty() || set.tracks.back().frame != d.frame || set.tracks.back().joint != d.joint) {
       set.tracks.push_back({d.frame, d.joint, static_cast<int>(set.observations.size()), 0});
     } else if (detections[order[k - 1]].camera == d.camera) {
-      ThrowInputError("{}: frame {}, camera {}, joint {} is detected twice", origin, d.frame, d.camera, d.joint);
+      ThrowInputError("{}: frame {}, camera {}, joint {} is detected twice", origin, d.frame, d.camera,
+                      d.joint);
     }
     set.observations.push_back({camera_index.at(d.camera), {d.x, d.y}, d.score});
     ++set.tracks.back().count;
@@ -147,7 +149,8 @@ ReprojectionStats ComputeReprojectionStats(const ObservationSet& set, const Tria
     }
   }
   for (std::size_t c = 0; c < cameras; ++c) {
-    stats.mean_px[c] = stats.count[c] > 0 ? stats.mean_px[c] / stats.count[c] : std::numeric_limits<double>::quiet_NaN();
+    stats.mean_px[c] =
+        stats.count[c] > 0 ? stats.mean_px[c] / stats.count[c] : std::numeric_limits<double>::quiet_NaN();
   }
   stats.total = static_cast<int>(errors.size());
   if (!errors.empty()) {

@@ -7,7 +7,8 @@ namespace df3d {
 namespace {
 
 // Distance (in normalised coordinates) of m_b from the epipolar line of m_a in camera b.
-double LineDistance(const Eigen::Matrix3d& essential, const Eigen::Vector2d& m_a, const Eigen::Vector2d& m_b) {
+double LineDistance(const Eigen::Matrix3d& essential, const Eigen::Vector2d& m_a,
+                    const Eigen::Vector2d& m_b) {
   const Eigen::Vector3d line = essential * m_a.homogeneous();
   return std::abs(line.dot(m_b.homogeneous())) / line.head<2>().norm();
 }
@@ -25,7 +26,8 @@ double Focal(const Camera& camera) { return 0.5 * (camera.intrinsics[0] + camera
 
 }  // namespace
 
-double EpipolarDistance(const Triangulator& triangulator, const PointObservation& a, const PointObservation& b) {
+double EpipolarDistance(const Triangulator& triangulator, const PointObservation& a,
+                        const PointObservation& b) {
   const Camera& ca = triangulator.cameras().cameras[a.camera];
   const Camera& cb = triangulator.cameras().cameras[b.camera];
   const Eigen::Vector2d ma = triangulator.Normalize(a), mb = triangulator.Normalize(b);
@@ -34,7 +36,8 @@ double EpipolarDistance(const Triangulator& triangulator, const PointObservation
   return 0.5 * (in_a + in_b);
 }
 
-int RejectEpipolarOutliers(const CameraGroup& cameras, const EpipolarTestOptions& options, ObservationSet* set) {
+int RejectEpipolarOutliers(const CameraGroup& cameras, const EpipolarTestOptions& options,
+                           ObservationSet* set) {
   const int n = static_cast<int>(cameras.cameras.size());
   std::vector<Eigen::Matrix3d> essential(n * n);
   for (int a = 0; a < n; ++a) {
@@ -50,15 +53,16 @@ int RejectEpipolarOutliers(const CameraGroup& cameras, const EpipolarTestOptions
     if (track.count < 2) continue;
     normalized.resize(track.count);
     disagreements.assign(track.count, 0);
-    for (int i = 0; i < track.count; ++i) normalized[i] = triangulator.Normalize(set->observations[track.begin + i]);
+    for (int i = 0; i < track.count; ++i)
+      normalized[i] = triangulator.Normalize(set->observations[track.begin + i]);
     for (int i = 0; i < track.count; ++i) {
       for (int j = i + 1; j < track.count; ++j) {
         const int a = set->observations[track.begin + i].camera;
         const int b = set->observations[track.begin + j].camera;
-        const double d = 0.5 * (LineDistance(essential[a * n + b], normalized[i], normalized[j]) *
-                                    Focal(cameras.cameras[b]) +
-                                LineDistance(essential[b * n + a], normalized[j], normalized[i]) *
-                                    Focal(cameras.cameras[a]));
+        const double d =
+            0.5 *
+            (LineDistance(essential[a * n + b], normalized[i], normalized[j]) * Focal(cameras.cameras[b]) +
+             LineDistance(essential[b * n + a], normalized[j], normalized[i]) * Focal(cameras.cameras[a]));
         if (!(d <= options.threshold_px)) {
           ++disagreements[i];
           ++disagreements[j];

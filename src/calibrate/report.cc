@@ -12,7 +12,9 @@ namespace {
 using nlohmann::ordered_json;
 
 // JSON has no NaN: unknown values are null.
-ordered_json Number(double value) { return std::isfinite(value) ? ordered_json(value) : ordered_json(nullptr); }
+ordered_json Number(double value) {
+  return std::isfinite(value) ? ordered_json(value) : ordered_json(nullptr);
+}
 
 ordered_json Stats(const ReprojectionStats& stats) {
   return {{"mean_px", Number(stats.overall_mean_px)},
@@ -33,8 +35,9 @@ std::string FormatCalibrationReport(const CalibrationResult& result, const Calib
   report["epipolar_outliers"] = result.epipolar_outliers;
   report["trusted"] = result.trusted;
   report["reprojection"] = {
-      {"note", "before/after: linear triangulation of every detection; trusted: consensus triangulation of the "
-               "detections the final cameras trust"},
+      {"note",
+       "before/after: linear triangulation of every detection; trusted: consensus triangulation of the "
+       "detections the final cameras trust"},
       {"before", Stats(result.before)},
       {"after", Stats(result.after)},
       {"trusted_after", Stats(result.trusted_after)}};

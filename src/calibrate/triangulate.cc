@@ -13,8 +13,8 @@ TriangulateResult TriangulateDetections(const ObservationSet& set, const CameraG
   const int first = options.frames > 0 ? 0 : set.first_frame;
   const int rows = options.frames > 0 ? options.frames : std::max(0, set.last_frame - set.first_frame + 1);
   if (options.frames > 0 && set.last_frame >= options.frames) {
-    ThrowInputError("triangulate: detections of frame {}, but the experiment has frames 0..{}", set.last_frame,
-                    options.frames - 1);
+    ThrowInputError("triangulate: detections of frame {}, but the experiment has frames 0..{}",
+                    set.last_frame, options.frames - 1);
   }
   const Triangulator triangulator(cameras, options.triangulation);
   const std::vector<TriangulatedPoint> points = TriangulateTracks(set, triangulator, false, options.threads);
@@ -39,13 +39,15 @@ TriangulateResult TriangulateDetections(const ObservationSet& set, const CameraG
   // Statistics over the detections each point used.
   ObservationSet used = set;
   for (std::size_t t = 0; t < set.tracks.size(); ++t) {
-    for (int i = 0; i < set.tracks[t].count; ++i) used.inlier[set.tracks[t].begin + i] = points[t].used >> i & 1u;
+    for (int i = 0; i < set.tracks[t].count; ++i)
+      used.inlier[set.tracks[t].begin + i] = points[t].used >> i & 1u;
   }
   result.stats = ComputeReprojectionStats(used, triangulator, points, true);
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     if (per_joint[j] == 0) {
-      result.warnings.push_back(fmt::format(
-          "joint {} is never seen by two cameras that agree: it is NaN in every frame", skeleton.joint_name(j)));
+      result.warnings.push_back(
+          fmt::format("joint {} is never seen by two cameras that agree: it is NaN in every frame",
+                      skeleton.joint_name(j)));
     }
   }
   return result;

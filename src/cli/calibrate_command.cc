@@ -26,7 +26,7 @@ struct CalibrateCommandOptions {
   std::string initial;  // empty: the rig's nominal ring
   std::string out;
   std::string report;
-  std::string rig;  // empty: the config's experiment.rig
+  std::string rig;   // empty: the config's experiment.rig
   int threads = -1;  // -1: the config's
 };
 
@@ -50,17 +50,18 @@ std::map<std::string, std::string> Parameters(const Config& config) {
 }
 
 void PrintSummary(const CalibrationResult& result, std::ostream& out) {
-  out << fmt::format("{:>6} {:>10} {:>8} {:>11} {:>10} {:>12}\n", "camera", "detections", "trusted", "before px",
-                     "after px", "trusted px");
+  out << fmt::format("{:>6} {:>10} {:>8} {:>11} {:>10} {:>12}\n", "camera", "detections", "trusted",
+                     "before px", "after px", "trusted px");
   for (const auto& c : result.per_camera) {
     out << fmt::format("{:>6} {:>10} {:>8} {:>11.3f} {:>10.3f} {:>12.3f}{}\n", c.id, c.detections, c.trusted,
-                       c.mean_before_px, c.mean_after_px, c.trusted_mean_after_px, c.adjusted ? "" : "  (not adjusted)");
+                       c.mean_before_px, c.mean_after_px, c.trusted_mean_after_px,
+                       c.adjusted ? "" : "  (not adjusted)");
   }
-  out << fmt::format("{:>6} {:>10} {:>8} {:>11.3f} {:>10.3f} {:>12.3f}\n", "all", result.detections, result.trusted,
-                     result.before.overall_mean_px, result.after.overall_mean_px,
+  out << fmt::format("{:>6} {:>10} {:>8} {:>11.3f} {:>10.3f} {:>12.3f}\n", "all", result.detections,
+                     result.trusted, result.before.overall_mean_px, result.after.overall_mean_px,
                      result.trusted_after.overall_mean_px);
-  out << fmt::format("{} epipolar outliers; {} rounds; {:.3f} s\n", result.epipolar_outliers, result.rounds.size(),
-                     result.seconds);
+  out << fmt::format("{} epipolar outliers; {} rounds; {:.3f} s\n", result.epipolar_outliers,
+                     result.rounds.size(), result.seconds);
 }
 
 int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, std::ostream& out) {
@@ -72,9 +73,12 @@ int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, s
   const bool in_experiment = !options.experiment.empty();
   if (in_experiment) {
     if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
-    if (options.points2d.empty()) options.points2d = (experiment / "df3d" / "pose2d" / "points2d.csv").string();
-    if (options.out.empty()) options.out = (experiment / "df3d" / "calibration" / "calibration.toml").string();
-    if (options.report.empty()) options.report = (fs::path(options.out).parent_path() / "report.json").string();
+    if (options.points2d.empty())
+      options.points2d = (experiment / "df3d" / "pose2d" / "points2d.csv").string();
+    if (options.out.empty())
+      options.out = (experiment / "df3d" / "calibration" / "calibration.toml").string();
+    if (options.report.empty())
+      options.report = (fs::path(options.out).parent_path() / "report.json").string();
   } else if (options.points2d.empty() || options.out.empty()) {
     ThrowInputError("calibrate: give an experiment folder, or --points2d FILE and --out FILE");
   }
@@ -114,7 +118,8 @@ int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, s
   cameras.metadata.push_back({"reprojection_error_px", fmt::format("{}", result.after.overall_mean_px)});
 
   CalibrationReportInputs inputs{options.points2d, initial_origin, options.out, Parameters(config)};
-  if (!fs::path(options.out).parent_path().empty()) fs::create_directories(fs::path(options.out).parent_path());
+  if (!fs::path(options.out).parent_path().empty())
+    fs::create_directories(fs::path(options.out).parent_path());
   if (!options.report.empty() && !fs::path(options.report).parent_path().empty()) {
     fs::create_directories(fs::path(options.report).parent_path());
   }
@@ -129,9 +134,10 @@ int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, s
     std::vector<std::string> stage_inputs = {fs::relative(options.points2d, experiment).string()};
     std::map<std::string, std::string> parameters = inputs.parameters;
     parameters["initial"] = "\"" + initial_origin + "\"";
-    RecordStage(experiment, "calibrate", stage_inputs, parameters,
-                {fs::relative(options.out, experiment).string(), fs::relative(options.report, experiment).string()},
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    RecordStage(
+        experiment, "calibrate", stage_inputs, parameters,
+        {fs::relative(options.out, experiment).string(), fs::relative(options.report, experiment).string()},
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   return kExitOk;
 }
@@ -142,15 +148,18 @@ Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ost
   auto options = std::make_shared<CalibrateCommandOptions>();
   CLI::App* command = app.add_subcommand(
       "calibrate",
-      "Calibrate the cameras with the fly as the target: epipolar outlier test, then Ceres bundle adjustment of "
+      "Calibrate the cameras with the fly as the target: epipolar outlier test, then Ceres bundle adjustment "
+      "of "
       "the detections (robust Huber loss, a schedule from wide to tight, priors of a tethered fly)");
   command->add_option("experiment", options->experiment,
                       "Experiment folder: reads df3d/pose2d/points2d.csv, writes df3d/calibration/");
-  command->add_option("--points2d", options->points2d, "Detections (points2d.csv) instead of the experiment's");
+  command->add_option("--points2d", options->points2d,
+                      "Detections (points2d.csv) instead of the experiment's");
   command->add_option("--initial", options->initial,
                       "Initial calibration (calibration.toml); default: the rig's nominal ring of cameras");
   command->add_option("--out", options->out, "Calibration to write");
-  command->add_option("--report", options->report, "report.json to write (default: next to --out in an experiment)");
+  command->add_option("--report", options->report,
+                      "report.json to write (default: next to --out in an experiment)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   command->add_option("--threads", options->threads, "Threads (0: every core; default: calibrate.threads)");
   return {command, [options, &global, &out] { return RunCalibrate(*options, global, out); }};

@@ -30,9 +30,10 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
   app.add_option("--log-file", global.log_file, "Also write the log to this file");
   app.add_flag("-q,--quiet", global.quiet, "Only warnings and errors");
 
-  const std::vector<Command> commands = {AddInfoCommand(app, global, out),        AddSynthCommand(app, global, out),
-                                         AddCalibrateCommand(app, global, out),   AddTriangulateCommand(app, global, out),
-                                         AddCorrectCommand(app, global, out),     AddConfigCommand(app, global, out)};
+  const std::vector<Command> commands = {
+      AddInfoCommand(app, global, out),      AddSynthCommand(app, global, out),
+      AddCalibrateCommand(app, global, out), AddTriangulateCommand(app, global, out),
+      AddCorrectCommand(app, global, out),   AddConfigCommand(app, global, out)};
 
   try {
     app.parse(argc, argv);

@@ -52,7 +52,8 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   const fs::path candidates_path = experiment / "df3d" / "pose2d" / "candidates.npy";
   if (!fs::exists(candidates_path)) {
-    ThrowInputError("{}: no such file (the heatmap candidates: run `df3d pose2d` first)", candidates_path.string());
+    ThrowInputError("{}: no such file (the heatmap candidates: run `df3d pose2d` first)",
+                    candidates_path.string());
   }
   if (options.calibration.empty()) {
     options.calibration = (experiment / "df3d" / "calibration" / "calibration.toml").string();
@@ -61,7 +62,8 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
     ThrowInputError("{}: no such file (the calibration: run `df3d calibrate` first, or give --calibration)",
                     options.calibration);
   }
-  const CameraGroup cameras = InRigOrder(ReadCalibration(options.calibration), setup.rig, options.calibration);
+  const CameraGroup cameras =
+      InRigOrder(ReadCalibration(options.calibration), setup.rig, options.calibration);
   CandidateArray candidates = ReadCandidates(candidates_path, setup.rig, setup.skeleton);
   if (!options.annotations.empty()) {
     Points2DReadOptions read;
@@ -88,11 +90,13 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
     dropped += j.dropped;
     detections += j.detections;
   }
-  out << fmt::format("{} frames: {} of {} detections changed to another candidate, {} dropped; {} frames flagged; "
-                     "{:.0f} frames/s\n",
-                     candidates.frames(), changed, detections, dropped, result.flagged.size(),
-                     candidates.frames() / std::max(result.seconds, 1e-9));
-  out << "wrote " << dir.string() << "/{points3d.csv, points2d_corrected.csv, flagged_frames.csv, report.json}\n";
+  out << fmt::format(
+      "{} frames: {} of {} detections changed to another candidate, {} dropped; {} frames flagged; "
+      "{:.0f} frames/s\n",
+      candidates.frames(), changed, detections, dropped, result.flagged.size(),
+      candidates.frames() / std::max(result.seconds, 1e-9));
+  out << "wrote " << dir.string()
+      << "/{points3d.csv, points2d_corrected.csv, flagged_frames.csv, report.json}\n";
 
   std::vector<std::string> inputs = {"df3d/pose2d/candidates.npy", Relative(options.calibration, experiment)};
   if (!options.annotations.empty()) inputs.push_back(Relative(options.annotations, experiment));
@@ -104,8 +108,8 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
       {"bone_weight", fmt::format("{}", correct_options.pictorial.bone_weight)},
       {"snap_px", fmt::format("{}", correct_options.pictorial.snap_px)}};
   RecordStage(experiment, "correct", inputs, parameters,
-              {"df3d/pose3d/points3d.csv", "df3d/pose3d/points2d_corrected.csv", "df3d/pose3d/flagged_frames.csv",
-               "df3d/pose3d/report.json"},
+              {"df3d/pose3d/points3d.csv", "df3d/pose3d/points2d_corrected.csv",
+               "df3d/pose3d/flagged_frames.csv", "df3d/pose3d/report.json"},
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return kExitOk;
 }
@@ -116,10 +120,12 @@ Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostre
   auto options = std::make_shared<CorrectCommandOptions>();
   CLI::App* command = app.add_subcommand(
       "correct",
-      "Correct the 2D detections and triangulate them with pictorial structures: the most probable 3D pose given "
+      "Correct the 2D detections and triangulate them with pictorial structures: the most probable 3D pose "
+      "given "
       "every camera's heatmap candidates and the bone lengths, by exact max-sum on the skeleton");
-  command->add_option("experiment", options->experiment,
-                      "Experiment folder: df3d/pose2d/candidates.npy and the calibration to df3d/pose3d/")
+  command
+      ->add_option("experiment", options->experiment,
+                   "Experiment folder: df3d/pose2d/candidates.npy and the calibration to df3d/pose3d/")
       ->required();
   command->add_option("--calibration", options->calibration,
                       "Calibration (default: the experiment's df3d/calibration/calibration.toml)");

@@ -40,7 +40,8 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
   const bool in_experiment = !options.experiment.empty();
   if (in_experiment) {
     if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
-    if (options.points2d.empty()) options.points2d = (experiment / "df3d" / "pose2d" / "points2d.csv").string();
+    if (options.points2d.empty())
+      options.points2d = (experiment / "df3d" / "pose2d" / "points2d.csv").string();
     if (options.calibration.empty()) {
       options.calibration = (experiment / "df3d" / "calibration" / "calibration.toml").string();
     }
@@ -48,8 +49,8 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
   } else if (options.points2d.empty() || options.calibration.empty() || options.out.empty()) {
     ThrowInputError("triangulate: give an experiment folder, or --points2d, --calibration and --out");
   }
-  for (const auto& [file, what] : {std::pair{options.points2d, "the detections"},
-                                   std::pair{options.calibration, "the calibration"}}) {
+  for (const auto& [file, what] :
+       {std::pair{options.points2d, "the detections"}, std::pair{options.calibration, "the calibration"}}) {
     if (!fs::exists(file)) ThrowInputError("{}: no such file ({})", file, what);
   }
 
@@ -68,12 +69,14 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
   const TriangulateResult result = TriangulateDetections(set, cameras, setup.skeleton, triangulate);
   for (const auto& warning : result.warnings) spdlog::warn("{}", warning);
 
-  if (!fs::path(options.out).parent_path().empty()) fs::create_directories(fs::path(options.out).parent_path());
+  if (!fs::path(options.out).parent_path().empty())
+    fs::create_directories(fs::path(options.out).parent_path());
   WritePoints3D(options.out, result.points, setup.skeleton);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out << fmt::format("{} of {} points triangulated ({} frames); mean reprojection error {:.3f} px over {} detections\n",
-                     result.triangulated, result.tracks, result.points.num_frames(), result.stats.overall_mean_px,
-                     result.stats.total);
+  out << fmt::format(
+      "{} of {} points triangulated ({} frames); mean reprojection error {:.3f} px over {} detections\n",
+      result.triangulated, result.tracks, result.points.num_frames(), result.stats.overall_mean_px,
+      result.stats.total);
   out << "wrote " << options.out << "\n";
   if (in_experiment) {
     std::map<std::string, std::string> parameters = {
@@ -81,7 +84,8 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
         {"weight_by_score", triangulate.triangulation.weight_by_score ? "true" : "false"},
         {"subset_threshold_px", fmt::format("{}", triangulate.triangulation.subset_threshold_px)}};
     RecordStage(experiment, "triangulate",
-                {fs::relative(options.points2d, experiment).string(), fs::relative(options.calibration, experiment).string()},
+                {fs::relative(options.points2d, experiment).string(),
+                 fs::relative(options.calibration, experiment).string()},
                 parameters, {fs::relative(options.out, experiment).string()}, seconds);
   }
   return kExitOk;
@@ -91,10 +95,10 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
 
 Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out) {
   auto options = std::make_shared<TriangulateCommandOptions>();
-  CLI::App* command = app.add_subcommand(
-      "triangulate",
-      "Triangulate 2D detections into points3d.csv: linear (DLT) on undistorted points, score-weighted, best camera "
-      "subset, refined on the reprojection error");
+  CLI::App* command = app.add_subcommand("triangulate",
+                                         "Triangulate 2D detections into points3d.csv: linear (DLT) on "
+                                         "undistorted points, score-weighted, best camera "
+                                         "subset, refined on the reprojection error");
   command->add_option("experiment", options->experiment,
                       "Experiment folder: df3d/pose2d/points2d.csv and df3d/calibration/calibration.toml to "
                       "df3d/pose3d/points3d.csv");

@@ -16,8 +16,8 @@ namespace {
 constexpr std::size_t kFramesPerChunk = 32;
 
 // Plain triangulation of the strongest candidate of every heatmap, for learning the priors.
-Points3D TriangulateArgmax(const CandidateArray& candidates, const CameraGroup& cameras, const VisibilityMask& visible,
-                           double subset_threshold_px, int threads) {
+Points3D TriangulateArgmax(const CandidateArray& candidates, const CameraGroup& cameras,
+                           const VisibilityMask& visible, double subset_threshold_px, int threads) {
   const Triangulator triangulator(cameras, {.subset_threshold_px = subset_threshold_px});
   Points3D points = Points3D::Unknown(candidates.frames(), candidates.joints());
   const std::size_t chunks = (candidates.frames() + kFramesPerChunk - 1) / kFramesPerChunk;
@@ -61,7 +61,8 @@ CorrectOptions CorrectOptionsFromConfig(const Config& config) {
   o.threads = static_cast<int>(config.Int("correct.threads"));
   if (o.pictorial.pair_candidates < 1 || o.pictorial.max_hypotheses < 1 || !(o.pictorial.sigma_px > 0.0) ||
       !(o.pictorial.floor > 0.0 && o.pictorial.floor < 1.0)) {
-    ThrowInputError("correct: pair_candidates and max_hypotheses must be >= 1, sigma_px > 0 and 0 < floor < 1");
+    ThrowInputError(
+        "correct: pair_candidates and max_hypotheses must be >= 1, sigma_px > 0 and 0 < floor < 1");
   }
   return o;
 }
@@ -107,7 +108,8 @@ CorrectionResult Correct(const CandidateArray& candidates, const CameraGroup& ca
           }
           if (chosen != 0) ++counts[f][j].changed;
           const float* p = candidates.Peaks(c, f, j);
-          corrected[f].push_back({f, setup.rig.cameras[c].id, j, p[3 * chosen], p[3 * chosen + 1], p[3 * chosen + 2]});
+          corrected[f].push_back(
+              {f, setup.rig.cameras[c].id, j, p[3 * chosen], p[3 * chosen + 1], p[3 * chosen + 2]});
         }
       }
     }
@@ -122,8 +124,9 @@ CorrectionResult Correct(const CandidateArray& candidates, const CameraGroup& ca
     }
     if (static_cast<int>(flags[f].views.size()) >= options.flag_min_views) result.flagged.push_back(flags[f]);
   }
-  std::stable_sort(result.flagged.begin(), result.flagged.end(),
-                   [](const FlaggedFrame& a, const FlaggedFrame& b) { return a.views.size() > b.views.size(); });
+  std::stable_sort(
+      result.flagged.begin(), result.flagged.end(),
+      [](const FlaggedFrame& a, const FlaggedFrame& b) { return a.views.size() > b.views.size(); });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
@@ -149,7 +152,8 @@ std::string FormatCorrectionReport(const CorrectionResult& result, const Skeleto
   JointCorrection total;
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     const auto& c = result.per_joint[j];
-    joints[skeleton.joint_name(j)] = {{"detections", c.detections}, {"changed", c.changed}, {"dropped", c.dropped}};
+    joints[skeleton.joint_name(j)] = {
+        {"detections", c.detections}, {"changed", c.changed}, {"dropped", c.dropped}};
     total.detections += c.detections;
     total.changed += c.changed;
     total.dropped += c.dropped;
@@ -162,11 +166,12 @@ std::string FormatCorrectionReport(const CorrectionResult& result, const Skeleto
   report["seconds"] = result.seconds;
   nlohmann::ordered_json priors = nlohmann::ordered_json::array();
   for (const BonePrior& p : result.priors) {
-    nlohmann::ordered_json entry = {{"bone", skeleton.joint_name(p.parent) + "-" + skeleton.joint_name(p.child)},
-                                    {"distribution", p.beta ? "beta" : "gaussian"},
-                                    {"mean", p.mean},
-                                    {"sd", p.sd},
-                                    {"samples", p.samples}};
+    nlohmann::ordered_json entry = {
+        {"bone", skeleton.joint_name(p.parent) + "-" + skeleton.joint_name(p.child)},
+        {"distribution", p.beta ? "beta" : "gaussian"},
+        {"mean", p.mean},
+        {"sd", p.sd},
+        {"samples", p.samples}};
     if (p.beta) {
       entry["alpha"] = p.alpha;
       entry["beta"] = p.beta_b;

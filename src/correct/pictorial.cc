@@ -49,7 +49,8 @@ CorrectedFrame PictorialStructures::Solve(const CandidateArray& candidates, int 
     const Eigen::Vector3d p = rotation_[c] * x + camera.translation;
     Eigen::Vector2d n(p.x() / p.z(), p.y() / p.z());
     n = camera.DistortNormalized(n);
-    return {camera.intrinsics[0] * n.x() + camera.intrinsics[2], camera.intrinsics[1] * n.y() + camera.intrinsics[3]};
+    return {camera.intrinsics[0] * n.x() + camera.intrinsics[2],
+            camera.intrinsics[1] * n.y() + camera.intrinsics[3]};
   };
   // This frame's candidate counts and log values, per (camera, joint).
   std::vector<int> count(static_cast<std::size_t>(num_cameras) * joints);

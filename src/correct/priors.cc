@@ -10,7 +10,8 @@ namespace df3d {
 namespace {
 
 bool EndsWith(const std::string& text, const std::string& suffix) {
-  return text.size() >= suffix.size() && text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 }  // namespace
@@ -40,7 +41,8 @@ void BonePrior::Tabulate() {
   }
 }
 
-std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& skeleton, const PriorOptions& options) {
+std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& skeleton,
+                                       const PriorOptions& options) {
   const auto& bones = skeleton.bones();
   const auto& mirror = skeleton.mirror();
   // A bone and its mirror image pool their samples.

@@ -62,7 +62,7 @@ Eigen::Matrix2d Camera::DistortionJacobian(const Eigen::Vector2d& normalized) co
   const auto& k = distortion;
   Eigen::Matrix2d j;
   if (distortion_model == DistortionModel::kRadialXY) {
-    const double gx = k[0] + 2.0 * k[1] * r2, gy = k[2] + 2.0 * k[3] * r2;  // d(radial)/d(r2)
+    const double gx = k[0] + 2.0 * k[1] * r2, gy = k[2] + 2.0 * k[3] * r2;       // d(radial)/d(r2)
     j << 1.0 + k[0] * r2 + k[1] * r2 * r2 + 2.0 * x * x * gx, 2.0 * x * y * gx,  //
         2.0 * x * y * gy, 1.0 + k[2] * r2 + k[3] * r2 * r2 + 2.0 * y * y * gy;
     return j;
@@ -71,7 +71,8 @@ Eigen::Matrix2d Camera::DistortionJacobian(const Eigen::Vector2d& normalized) co
   const double radial = 1.0 + k[0] * r2 + k[1] * r2 * r2 + k[4] * r2 * r2 * r2;
   const double g = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r2 * r2;  // d(radial)/d(r2)
   const double p1 = k[2], p2 = k[3];
-  j << radial + 2.0 * x * x * g + 2.0 * p1 * y + 6.0 * p2 * x, 2.0 * x * y * g + 2.0 * p1 * x + 2.0 * p2 * y,  //
+  j << radial + 2.0 * x * x * g + 2.0 * p1 * y + 6.0 * p2 * x,
+      2.0 * x * y * g + 2.0 * p1 * x + 2.0 * p2 * y,  //
       2.0 * x * y * g + 2.0 * p1 * x + 2.0 * p2 * y, radial + 2.0 * y * y * g + 6.0 * p1 * y + 2.0 * p2 * x;
   return j;
 }

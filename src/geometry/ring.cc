@@ -39,8 +39,8 @@ CameraGroup NominalCameras(const Rig& rig) {
   CameraGroup group;
   for (const RigCamera& rc : rig.cameras) {
     if (!std::isfinite(rc.yaw_deg) || !(rc.distance_mm > 0.0)) {
-      ThrowInputError("rig '{}': camera {} needs yaw_deg and distance_mm for a calibration from the rig", rig.name,
-                      rc.id);
+      ThrowInputError("rig '{}': camera {} needs yaw_deg and distance_mm for a calibration from the rig",
+                      rig.name, rc.id);
     }
     group.cameras.push_back(RingCamera(rc.id, rig.image_width, rig.image_height, rig.focal_length_px,
                                        rig.principal_point, rc.yaw_deg, rc.distance_mm, 0.0, 0.0, centre));

@@ -6,8 +6,8 @@
 
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
-#include "df3d/util/version.h"
 #include "df3d/util/hash.h"
+#include "df3d/util/version.h"
 
 namespace df3d {
 namespace fs = std::filesystem;

@@ -5,7 +5,8 @@
 namespace df3d::synth {
 
 std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, const BodyFrame& body,
-                                                         const std::vector<FlyPose>& poses, const Skeleton& skeleton) {
+                                                         const std::vector<FlyPose>& poses,
+                                                         const Skeleton& skeleton) {
   std::vector<std::vector<Eigen::Vector3d>> keypoints(poses.size());
   for (std::size_t f = 0; f < poses.size(); ++f) {
     keypoints[f].assign(skeleton.num_joints(), Eigen::Vector3d::Zero());
@@ -19,8 +20,9 @@ std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, co
     }
     for (int j = 0; j < skeleton.num_joints(); ++j) {
       if (!found[j]) {
-        ThrowInputError("synth: the synthetic fly has no joint '{}' of skeleton '{}' (it makes DeepFly3D's 38)",
-                        skeleton.joint_name(j), skeleton.name());
+        ThrowInputError(
+            "synth: the synthetic fly has no joint '{}' of skeleton '{}' (it makes DeepFly3D's 38)",
+            skeleton.joint_name(j), skeleton.name());
       }
     }
   }
@@ -30,7 +32,8 @@ std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, co
 Recording MakeRecording(const RigSetup& setup, Behaviour behaviour, int frames, std::uint64_t seed) {
   const Rig& rig = setup.rig;
   const FlyModel fly(seed);
-  const std::vector<FlyPose> poses = GeneratePoses(PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
+  const std::vector<FlyPose> poses =
+      GeneratePoses(PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
   Recording recording;
   recording.keypoints = WorldKeypoints(fly, AnimalFrame(rig), poses, setup.skeleton);
   recording.true_cameras = TrueCameras(rig, seed);

@@ -35,7 +35,8 @@ Problem MakeProblem(int frames, double outliers, std::uint64_t seed) {
   synth::NoisyOptions noise;
   noise.outlier_rate = outliers;
   noise.swap_rate = 0.0;
-  const auto detections = synth::NoisyDetections(p.recording.truth, FlyRig().rig, FlyRig().skeleton, noise, seed);
+  const auto detections =
+      synth::NoisyDetections(p.recording.truth, FlyRig().rig, FlyRig().skeleton, noise, seed);
   p.set = GroupObservations(detections, p.recording.rough_cameras, "points2d.csv", "rough.toml");
   return p;
 }
@@ -52,15 +53,18 @@ void ExpectInputError(F&& f, const std::string& part) {
 
 TEST(Calibrate, FromTheRoughRigMatchesTheTrueCameras) {
   const Problem p = MakeProblem(100, 0.10, 7);
-  const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, p.recording.rough_cameras);
+  const CalibrateOptions options =
+      CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, p.recording.rough_cameras);
   const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
   const auto& truth = p.recording.keypoints;
-  const CalibrationAccuracy ours =
-      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton, truth, options.outlier_px);
-  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
-                                                        FlyRig().skeleton, truth, options.outlier_px);
-  const CalibrationAccuracy start = EvaluateCalibration(p.set, p.recording.rough_cameras, p.recording.true_cameras,
-                                                        FlyRig().skeleton, truth, options.outlier_px);
+  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
+                                                       FlyRig().skeleton, truth, options.outlier_px);
+  const CalibrationAccuracy ideal =
+      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton, truth,
+                          options.outlier_px);
+  const CalibrationAccuracy start =
+      EvaluateCalibration(p.set, p.recording.rough_cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          truth, options.outlier_px);
   // The issue's targets: inlier RMSE within 5 % of the true cameras', per side and whole-fly
   // median 3D error within 1.5x.
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
@@ -81,12 +85,15 @@ TEST(Calibrate, WithoutThePriorsTheTwoHalvesDrift) {
   Config config;
   config.Set("calibrate.static_joints=");
   config.Set("calibrate.symmetry_sigma=0");
-  const CalibrateOptions options = CalibrateOptionsFromConfig(config, FlyRig().skeleton, p.recording.rough_cameras);
+  const CalibrateOptions options =
+      CalibrateOptionsFromConfig(config, FlyRig().skeleton, p.recording.rough_cameras);
   const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
-                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
-                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours =
+      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal =
+      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
   EXPECT_LT(ours.right_median, 1.5 * ideal.right_median);
   EXPECT_GT(ours.whole_median, 3.0 * ideal.whole_median);
 }
@@ -100,10 +107,12 @@ TEST(Calibrate, FromTheNominalRingToo) {
   }();
   const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
   const CalibrationResult result = Calibrate(set, nominal, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours = EvaluateCalibration(set, result.cameras, p.recording.true_cameras,
-                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal = EvaluateCalibration(set, p.recording.true_cameras, p.recording.true_cameras,
-                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours =
+      EvaluateCalibration(set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal =
+      EvaluateCalibration(set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
   EXPECT_LT(ours.whole_median, 1.5 * ideal.whole_median);
 }
@@ -119,10 +128,12 @@ TEST(Calibrate, FreeFocalLengthsFitTheDetectionsButNotTheShape) {
   config.Set("calibrate.refine_intrinsics=true");
   const CalibrateOptions options = CalibrateOptionsFromConfig(config, FlyRig().skeleton, start);
   const CalibrationResult result = Calibrate(p.set, start, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
-                                                       FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal = EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras,
-                                                        FlyRig().skeleton, p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours =
+      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ideal =
+      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
+                          p.recording.keypoints, options.outlier_px);
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
   EXPECT_NE(result.cameras.cameras[1].intrinsics[0], start.cameras[1].intrinsics[0]);
   EXPECT_EQ(result.cameras.cameras[1].intrinsics[2], start.cameras[1].intrinsics[2]);  // principal point held
@@ -152,9 +163,10 @@ TEST(Calibrate, RealSampleBeatsDeepFly3D) {
   DF3D_REQUIRE_SAMPLE(sample);
   const CameraGroup initial = ReadCalibration(sample / "calibration_initial.toml");
   const auto detections = ReadPoints2D(sample / "points2d.csv", FlyRig().skeleton);
-  const ObservationSet set = GroupObservations(detections, initial, "points2d.csv", "calibration_initial.toml");
-  const CalibrationResult result =
-      Calibrate(set, initial, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, initial));
+  const ObservationSet set =
+      GroupObservations(detections, initial, "points2d.csv", "calibration_initial.toml");
+  const CalibrationResult result = Calibrate(
+      set, initial, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, initial));
   // DeepFly3D's own calibration gives 2.94 px on these detections (linear triangulation of every
   // detection); the issue asks for no camera worse than 3.3 px.
   EXPECT_LE(result.after.overall_mean_px, 2.94);
@@ -198,17 +210,20 @@ TEST(Calibrate, BadInputIsNamed) {
       if (d.joint != 4 || d.camera == 1) some.push_back(d);  // RF_tarsus_tip in camera 1 only
     }
     const ObservationSet set = GroupObservations(some, p.recording.true_cameras, "d.csv", "c.toml");
-    const CalibrationResult result = Calibrate(set, p.recording.true_cameras, FlyRig().skeleton,
-                                               CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
+    const CalibrationResult result =
+        Calibrate(set, p.recording.true_cameras, FlyRig().skeleton,
+                  CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
     bool named = false;
-    for (const auto& w : result.warnings) named |= w.find("joint RF_tarsus_tip is never seen by two cameras") == 0;
+    for (const auto& w : result.warnings)
+      named |= w.find("joint RF_tarsus_tip is never seen by two cameras") == 0;
     EXPECT_TRUE(named);
   }
   // Every joint seen by one camera only: nothing to triangulate.
   const std::vector<Detection2D> single = {{0, 1, 0, 400.0, 200.0, 1.0}, {0, 2, 1, 400.0, 200.0, 1.0}};
   const ObservationSet set = GroupObservations(single, nominal, "d.csv", "c.toml");
   const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
-  ExpectInputError([&] { Calibrate(set, nominal, FlyRig().skeleton, options); }, "no joint can be triangulated");
+  ExpectInputError([&] { Calibrate(set, nominal, FlyRig().skeleton, options); },
+                   "no joint can be triangulated");
 
   // All cameras in one place: degenerate.
   const Problem p = MakeProblem(5, 0.0, 3);
@@ -222,7 +237,8 @@ TEST(Calibrate, BadInputIsNamed) {
 
   Config bad;
   bad.Set("calibrate.static_joints=*_knee");
-  ExpectInputError([&] { CalibrateOptionsFromConfig(bad, FlyRig().skeleton, nominal); }, "'*_knee' matches no joint");
+  ExpectInputError([&] { CalibrateOptionsFromConfig(bad, FlyRig().skeleton, nominal); },
+                   "'*_knee' matches no joint");
   Config reference;
   reference.Set("calibrate.reference_camera=9");
   ExpectInputError([&] { CalibrateOptionsFromConfig(reference, FlyRig().skeleton, nominal); },
@@ -252,11 +268,13 @@ TEST(Triangulate, PointsOfARecording) {
   }
   std::sort(errors.begin(), errors.end());
   EXPECT_LT(errors[errors.size() / 2], 0.05);
-  ExpectInputError([&] {
-    TriangulateOptions short_options = options;
-    short_options.frames = 10;
-    TriangulateDetections(p.set, p.recording.true_cameras, FlyRig().skeleton, short_options);
-  }, "detections of frame 19, but the experiment has frames 0..9");
+  ExpectInputError(
+      [&] {
+        TriangulateOptions short_options = options;
+        short_options.frames = 10;
+        TriangulateDetections(p.set, p.recording.true_cameras, FlyRig().skeleton, short_options);
+      },
+      "detections of frame 19, but the experiment has frames 0..9");
 }
 
 }  // namespace

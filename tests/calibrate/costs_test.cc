@@ -10,7 +10,8 @@ namespace {
 
 // d residual / d parameter, numerically; the rotation cache is refreshed for every evaluation.
 template <typename Cost>
-double Numeric(const Cost& cost, RotationCache& cache, std::vector<double*> blocks, int block, int index, int row) {
+double Numeric(const Cost& cost, RotationCache& cache, std::vector<double*> blocks, int block, int index,
+               int row) {
   const double h = 1e-6 * std::max(1.0, std::abs(blocks[block][index]));
   double plus[2], minus[2];
   const double saved = blocks[block][index];
@@ -27,13 +28,14 @@ double Numeric(const Cost& cost, RotationCache& cache, std::vector<double*> bloc
 
 template <bool kFree>
 void CheckReprojection(DistortionModel model) {
-  std::array<double, kCameraBlockSize> camera = {0.02, -0.9, 0.03, 1.1, -0.2, 118.0,
-                                                 0.3, -2.0, 0.2, 1.5, 0.0, 16000.0, 15950.0, 240.0, 480.0};
+  std::array<double, kCameraBlockSize> camera = {0.02, -0.9, 0.03, 1.1,     -0.2,    118.0, 0.3,  -2.0,
+                                                 0.2,  1.5,  0.0,  16000.0, 15950.0, 240.0, 480.0};
   if (model == DistortionModel::kOpenCV) camera[10] = 4.0;
   // A block of three joints; the detection is of the middle one.
   std::vector<double> points = {0.1, 0.2, 0.3, 0.5, -0.4, 0.2, -0.3, 0.1, 0.6};
   RotationCache cache({camera.data()});
-  const ReprojectionCost<kFree> cost(&cache, 0, {420.0, 230.0}, {16000.0, 15950.0, 240.0, 480.0}, model, 9, 3);
+  const ReprojectionCost<kFree> cost(&cache, 0, {420.0, 230.0}, {16000.0, 15950.0, 240.0, 480.0}, model, 9,
+                                     3);
   std::vector<double*> blocks = {camera.data(), points.data()};
   const int camera_values = ReprojectionCost<kFree>::kCameraValues;
   std::vector<double> j_camera(2 * camera_values), j_points(2 * 9);

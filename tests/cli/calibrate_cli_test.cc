@@ -33,7 +33,9 @@ Result RunDf3d(std::vector<std::string> args) {
   return result;
 }
 
-bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool Contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 // A synthetic experiment without images: truth, rough calibration, noisy detections.
 fs::path MakeExperiment(const testing::TempDir& dir) {
@@ -47,12 +49,14 @@ fs::path MakeExperiment(const testing::TempDir& dir) {
 TEST(CalibrateCli, CalibratesAndTriangulatesAnExperiment) {
   testing::TempDir dir;
   const fs::path exp = MakeExperiment(dir);
-  const Result calibrate = RunDf3d({"-q", "calibrate", exp.string(), "--initial", (exp / "calibration_rough.toml").string()});
+  const Result calibrate =
+      RunDf3d({"-q", "calibrate", exp.string(), "--initial", (exp / "calibration_rough.toml").string()});
   ASSERT_EQ(calibrate.code, 0) << calibrate.err;
   EXPECT_TRUE(Contains(calibrate.out, "epipolar outliers")) << calibrate.out;
   const CameraGroup cameras = ReadCalibration(exp / "df3d" / "calibration" / "calibration.toml");
   EXPECT_EQ(cameras.cameras.size(), 7u);
-  const nlohmann::json report = nlohmann::json::parse(ReadTextFile(exp / "df3d" / "calibration" / "report.json"));
+  const nlohmann::json report =
+      nlohmann::json::parse(ReadTextFile(exp / "df3d" / "calibration" / "report.json"));
   EXPECT_LT(report["reprojection"]["after"]["mean_px"].get<double>(),
             report["reprojection"]["before"]["mean_px"].get<double>());
   EXPECT_TRUE(fs::exists(exp / "df3d" / "config.toml"));
@@ -70,22 +74,23 @@ TEST(CalibrateCli, CalibratesAndTriangulatesAnExperiment) {
   // New detections make the calibration stale.
   testing::WriteFile(exp / "df3d" / "pose2d" / "points2d.csv",
                      ReadTextFile(exp / "df3d" / "pose2d" / "points2d.csv") + "29,3,LF_tarsus_tip,1,1,0.5\n");
-  EXPECT_EQ(CheckStage(Manifest::Load(exp / "df3d" / "manifest.json"), "calibrate", exp).state, StageState::kStale);
+  EXPECT_EQ(CheckStage(Manifest::Load(exp / "df3d" / "manifest.json"), "calibrate", exp).state,
+            StageState::kStale);
 }
 
 TEST(CalibrateCli, StandaloneOnTheRealSample) {
   DF3D_REQUIRE_SAMPLE(sample);
   testing::TempDir dir;
-  const Result result = RunDf3d({"-q", "calibrate", "--points2d", (sample / "points2d.csv").string(), "--initial",
-                                 (sample / "calibration_initial.toml").string(), "--out", (dir / "c.toml").string(),
-                                 "--report", (dir / "r.json").string()});
+  const Result result = RunDf3d({"-q", "calibrate", "--points2d", (sample / "points2d.csv").string(),
+                                 "--initial", (sample / "calibration_initial.toml").string(), "--out",
+                                 (dir / "c.toml").string(), "--report", (dir / "r.json").string()});
   ASSERT_EQ(result.code, 0) << result.err;
   const nlohmann::json report = nlohmann::json::parse(ReadTextFile(dir / "r.json"));
   EXPECT_LE(report["reprojection"]["after"]["mean_px"].get<double>(), 2.94);
   // The result loads back and triangulates the sample as well.
-  const Result triangulate = RunDf3d({"-q", "triangulate", "--points2d", (sample / "points2d.csv").string(),
-                                      "--calibration", (dir / "c.toml").string(), "--out", (dir / "p.csv").string(),
-                                      "--subset-threshold", "0"});
+  const Result triangulate =
+      RunDf3d({"-q", "triangulate", "--points2d", (sample / "points2d.csv").string(), "--calibration",
+               (dir / "c.toml").string(), "--out", (dir / "p.csv").string(), "--subset-threshold", "0"});
   ASSERT_EQ(triangulate.code, 0) << triangulate.err;
   EXPECT_TRUE(Contains(triangulate.out, "570 of 570 points triangulated")) << triangulate.out;
 }
@@ -101,12 +106,14 @@ TEST(CalibrateCli, BadInputExitsWithTwoAndKeepsWhatWasThere) {
   CameraGroup six = ReadCalibration(exp / "calibration_rough.toml");
   six.cameras.pop_back();
   WriteCalibration(dir / "six.toml", six);
-  const Result missing_camera = RunDf3d({"calibrate", exp.string(), "--initial", (dir / "six.toml").string()});
+  const Result missing_camera =
+      RunDf3d({"calibrate", exp.string(), "--initial", (dir / "six.toml").string()});
   EXPECT_EQ(missing_camera.code, 2);
   EXPECT_TRUE(Contains(missing_camera.err, "six.toml")) << missing_camera.err;
   EXPECT_TRUE(Contains(missing_camera.err, "camera 6")) << missing_camera.err;
-  const Result standalone = RunDf3d({"calibrate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(),
-                                     "--initial", (dir / "six.toml").string(), "--out", (dir / "x.toml").string()});
+  const Result standalone =
+      RunDf3d({"calibrate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(), "--initial",
+               (dir / "six.toml").string(), "--out", (dir / "x.toml").string()});
   EXPECT_EQ(standalone.code, 2);
   EXPECT_TRUE(Contains(standalone.err, "camera 6 has detections (frame 0) but")) << standalone.err;
   EXPECT_FALSE(fs::exists(dir / "x.toml"));
@@ -119,8 +126,9 @@ TEST(CalibrateCli, BadInputExitsWithTwoAndKeepsWhatWasThere) {
   const Result nan = RunDf3d({"calibrate", "--points2d", (dir / "nan.csv").string(), "--out", "x.toml"});
   EXPECT_EQ(nan.code, 2);
   EXPECT_TRUE(Contains(nan.err, "nan.csv:2")) << nan.err;
-  const Result no_calibration = RunDf3d({"triangulate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(),
-                                         "--calibration", (dir / "none.toml").string(), "--out", "p.csv"});
+  const Result no_calibration =
+      RunDf3d({"triangulate", "--points2d", (exp / "df3d/pose2d/points2d.csv").string(), "--calibration",
+               (dir / "none.toml").string(), "--out", "p.csv"});
   EXPECT_EQ(no_calibration.code, 2);
   EXPECT_TRUE(Contains(no_calibration.err, "none.toml: no such file")) << no_calibration.err;
 
@@ -131,7 +139,8 @@ TEST(CorrectCli, CorrectsAnExperimentAfterCalibration) {
   testing::TempDir dir;
   const fs::path exp = dir / "exp";
   ASSERT_EQ(RunDf3d({"-q", "synth", "--out", exp.string(), "--frames", "20", "--no-images", "--detections",
-                     "candidates", "--seed", "2"}).code,
+                     "candidates", "--seed", "2"})
+                .code,
             0);
   // Without a calibration: a clear error, nothing written.
   const Result early = RunDf3d({"correct", exp.string()});
@@ -139,7 +148,8 @@ TEST(CorrectCli, CorrectsAnExperimentAfterCalibration) {
   EXPECT_TRUE(Contains(early.err, "calibration.toml: no such file")) << early.err;
   EXPECT_FALSE(fs::exists(exp / "df3d" / "pose3d"));
 
-  const Result correct = RunDf3d({"-q", "correct", exp.string(), "--calibration", (exp / "truth" / "calibration.toml").string()});
+  const Result correct = RunDf3d(
+      {"-q", "correct", exp.string(), "--calibration", (exp / "truth" / "calibration.toml").string()});
   ASSERT_EQ(correct.code, 0) << correct.err;
   EXPECT_TRUE(Contains(correct.out, "20 frames:")) << correct.out;
   for (const char* file : {"points3d.csv", "points2d_corrected.csv", "flagged_frames.csv", "report.json"}) {

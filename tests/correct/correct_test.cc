@@ -27,17 +27,21 @@ struct Problem {
 Problem MakeProblem(int frames, std::uint64_t seed) {
   Problem p;
   p.recording = synth::MakeRecording(FlyRig(), synth::Behaviour::kForward, frames, seed);
-  const synth::Candidates made = synth::MakeCandidates(p.recording.truth, FlyRig().rig, FlyRig().skeleton, {}, seed);
-  p.candidates = CandidateArray(static_cast<int>(made.shape[0]), static_cast<int>(made.shape[1]),
-                                static_cast<int>(made.shape[2]), static_cast<int>(made.shape[3]), made.values);
+  const synth::Candidates made =
+      synth::MakeCandidates(p.recording.truth, FlyRig().rig, FlyRig().skeleton, {}, seed);
+  p.candidates =
+      CandidateArray(static_cast<int>(made.shape[0]), static_cast<int>(made.shape[1]),
+                     static_cast<int>(made.shape[2]), static_cast<int>(made.shape[3]), made.values);
   return p;
 }
 
 TEST(Correct, FixesWrongArgmaxAndKeepsTheRightOnes) {
   const Problem p = MakeProblem(150, 2);
-  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  const CorrectionResult result =
+      Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
   std::map<std::tuple<int, int, int>, Eigen::Vector2d> chosen;
-  for (const auto& d : result.corrected) chosen[{d.frame, FlyRig().rig.CameraIndex(d.camera), d.joint}] = {d.x, d.y};
+  for (const auto& d : result.corrected)
+    chosen[{d.frame, FlyRig().rig.CameraIndex(d.camera), d.joint}] = {d.x, d.y};
   int wrong = 0, fixed = 0, right = 0, broken = 0;
   for (int f = 0; f < p.candidates.frames(); ++f) {
     for (int c = 0; c < p.candidates.cameras(); ++c) {
@@ -109,8 +113,10 @@ TEST(Correct, AnAnnotationIsTheOnlyCandidate) {
   }
   ASSERT_TRUE(found);
   ApplyAnnotations({&annotation, 1}, FlyRig().rig, "annotations.csv", &p.candidates);
-  EXPECT_EQ(p.candidates.Count(FlyRig().rig.CameraIndex(annotation.camera), annotation.frame, annotation.joint), 1);
-  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  EXPECT_EQ(
+      p.candidates.Count(FlyRig().rig.CameraIndex(annotation.camera), annotation.frame, annotation.joint), 1);
+  const CorrectionResult result =
+      Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
   bool used = false;
   for (const auto& d : result.corrected) {
     if (d.frame == annotation.frame && d.camera == annotation.camera && d.joint == annotation.joint) {
@@ -123,7 +129,8 @@ TEST(Correct, AnAnnotationIsTheOnlyCandidate) {
     ApplyAnnotations({&outside, 1}, FlyRig().rig, "annotations.csv", &p.candidates);
     ADD_FAILURE() << "expected an InputError";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("annotations.csv: frame 99, camera 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("annotations.csv: frame 99, camera 1"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -138,8 +145,10 @@ TEST(Correct, MissingCandidatesGiveMissingJointsNeverInventedOnes) {
   }
   const int camera0 = 0;
   p.candidates.MutablePeaks(camera0, frame + 1, joint)[2] = std::nanf("");
-  const CorrectionResult result = Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
-  for (const auto& d : result.corrected) EXPECT_FALSE(d.frame == frame + 1 && d.joint == joint && d.camera == 0);
+  const CorrectionResult result =
+      Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(Config()));
+  for (const auto& d : result.corrected)
+    EXPECT_FALSE(d.frame == frame + 1 && d.joint == joint && d.camera == 0);
   EXPECT_TRUE(std::isnan(result.points.x(frame, joint)));
   EXPECT_EQ(result.points.ncams(frame, joint), 0);
   for (const auto& d : result.corrected) EXPECT_FALSE(d.frame == frame && d.joint == joint);

@@ -15,10 +15,12 @@ CameraGroup Ring(bool distorted) {
   CameraGroup group;
   const double yaws[] = {-25.0, -54.0, -97.0, -141.0, 174.0};
   for (int c = 0; c < 5; ++c) {
-    Camera camera = RingCamera(c, 960, 480, 16000.0, {240.0, 480.0}, yaws[c], 118.0, 0.5 * c, -0.3 * c, {480.0, 200.0});
+    Camera camera =
+        RingCamera(c, 960, 480, 16000.0, {240.0, 480.0}, yaws[c], 118.0, 0.5 * c, -0.3 * c, {480.0, 200.0});
     if (distorted) {
       camera.distortion_model = c % 2 ? DistortionModel::kRadialXY : DistortionModel::kOpenCV;
-      camera.distortion = c % 2 ? std::array<double, 5>{0.3, -2.0, -0.2, 1.0, 0.0} : std::array<double, 5>{0.2, 1.0, 0.001, -0.002, 3.0};
+      camera.distortion = c % 2 ? std::array<double, 5>{0.3, -2.0, -0.2, 1.0, 0.0}
+                                : std::array<double, 5>{0.2, 1.0, 0.001, -0.002, 3.0};
     }
     group.cameras.push_back(camera);
   }
@@ -122,7 +124,8 @@ TEST(Camera, DistortionJacobianMatchesFiniteDifferences) {
     const Eigen::Matrix2d j = camera.DistortionJacobian(n);
     for (int axis = 0; axis < 2; ++axis) {
       const Eigen::Vector2d h = 1e-7 * Eigen::Vector2d::Unit(axis);
-      const Eigen::Vector2d numeric = (camera.DistortNormalized(n + h) - camera.DistortNormalized(n - h)) / 2e-7;
+      const Eigen::Vector2d numeric =
+          (camera.DistortNormalized(n + h) - camera.DistortNormalized(n - h)) / 2e-7;
       EXPECT_LT((j.col(axis) - numeric).norm(), 1e-7);
     }
     EXPECT_LT((camera.DistortNormalized(camera.UndistortNormalized(n)) - n).norm(), 1e-14);

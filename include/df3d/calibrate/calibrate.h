@@ -71,6 +71,7 @@ CalibrationResult Calibrate(ObservationSet set, const CameraGroup& initial, cons
 
 // The options of the [calibrate] section of `config`; reference_camera is a camera id of
 // `cameras`. Throws InputError for a value out of range or an unknown joint or camera.
-CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton& skeleton, const CameraGroup& cameras);
+CalibrateOptions CalibrateOptionsFromConfig(const Config& config, const Skeleton& skeleton,
+                                            const CameraGroup& cameras);
 
 }  // namespace df3d

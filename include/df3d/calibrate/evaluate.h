@@ -41,7 +41,7 @@ struct CalibrationAccuracy {
 // `truth[frame][joint]` are the true positions; `true_cameras` in the same order as `cameras`.
 CalibrationAccuracy EvaluateCalibration(const ObservationSet& set, const CameraGroup& cameras,
                                         const CameraGroup& true_cameras, const Skeleton& skeleton,
-                                        const std::vector<std::vector<Eigen::Vector3d>>& truth, double outlier_px,
-                                        int threads = 0);
+                                        const std::vector<std::vector<Eigen::Vector3d>>& truth,
+                                        double outlier_px, int threads = 0);
 
 }  // namespace df3d

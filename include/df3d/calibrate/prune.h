@@ -18,9 +18,11 @@ struct EpipolarTestOptions {
 // Clears ObservationSet::inlier for each detection that disagrees with more than half of the other
 // detections of its track (with only two detections, both when they disagree). Returns how many
 // it cleared.
-int RejectEpipolarOutliers(const CameraGroup& cameras, const EpipolarTestOptions& options, ObservationSet* set);
+int RejectEpipolarOutliers(const CameraGroup& cameras, const EpipolarTestOptions& options,
+                           ObservationSet* set);
 
 // Symmetric epipolar distance (pixels, mean of both directions) between two detections.
-double EpipolarDistance(const Triangulator& triangulator, const PointObservation& a, const PointObservation& b);
+double EpipolarDistance(const Triangulator& triangulator, const PointObservation& a,
+                        const PointObservation& b);
 
 }  // namespace df3d

@@ -11,9 +11,9 @@
 namespace df3d {
 
 struct CalibrationReportInputs {
-  std::string points2d;     // the detections' file
-  std::string initial;      // the initial calibration's file, or the rig it came from
-  std::string output;       // the calibration written
+  std::string points2d;                           // the detections' file
+  std::string initial;                            // the initial calibration's file, or the rig it came from
+  std::string output;                             // the calibration written
   std::map<std::string, std::string> parameters;  // the effective options, key -> value text
 };
 

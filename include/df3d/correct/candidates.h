@@ -24,8 +24,12 @@ class CandidateArray {
   int joints() const { return joints_; }
   int peaks() const { return peaks_; }
   // The K peaks (x, y, value) of one heatmap; camera = index in the rig's order.
-  const float* Peaks(int camera, int frame, int joint) const { return values_.data() + Offset(camera, frame, joint); }
-  float* MutablePeaks(int camera, int frame, int joint) { return values_.data() + Offset(camera, frame, joint); }
+  const float* Peaks(int camera, int frame, int joint) const {
+    return values_.data() + Offset(camera, frame, joint);
+  }
+  float* MutablePeaks(int camera, int frame, int joint) {
+    return values_.data() + Offset(camera, frame, joint);
+  }
   // Peaks before the first NaN one.
   int Count(int camera, int frame, int joint) const;
 

@@ -46,6 +46,7 @@ struct PriorOptions {
 
 // One prior per bone of the skeleton, from the confident frames of a plain triangulation; a bone
 // and its mirror image share one. Bones with too few samples are left out.
-std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& skeleton, const PriorOptions& options);
+std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& skeleton,
+                                       const PriorOptions& options);
 
 }  // namespace df3d

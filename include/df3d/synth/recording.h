@@ -19,7 +19,8 @@ namespace df3d::synth {
 // Keypoints of `poses` in the world, frames x skeleton joints. Throws InputError if the skeleton
 // names a joint the synthetic fly does not have.
 std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, const BodyFrame& body,
-                                                         const std::vector<FlyPose>& poses, const Skeleton& skeleton);
+                                                         const std::vector<FlyPose>& poses,
+                                                         const Skeleton& skeleton);
 
 struct Recording {
   std::vector<std::vector<Eigen::Vector3d>> keypoints;  // frames x joints, world
