@@ -64,17 +64,18 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
   }
   const CameraGroup cameras =
       InRigOrder(ReadCalibration(options.calibration), setup.rig, options.calibration);
-  CandidateArray candidates = ReadCandidates(candidates_path, setup.rig, setup.skeleton);
+  const CandidateFile candidates(candidates_path, setup.rig, setup.skeleton);
+  std::vector<Detection2D> annotations;
   if (!options.annotations.empty()) {
     Points2DReadOptions read;
     read.rig = &setup.rig;
-    const auto annotations = ReadPoints2D(options.annotations, setup.skeleton, read);
-    ApplyAnnotations(annotations, setup.rig, options.annotations, &candidates);
+    annotations = ReadPoints2D(options.annotations, setup.skeleton, read);
     spdlog::info("correct: {} manual annotations from {}", annotations.size(), options.annotations);
   }
 
   const CorrectOptions correct_options = CorrectOptionsFromConfig(config);
-  const CorrectionResult result = Correct(candidates, cameras, setup, correct_options);
+  const CorrectionResult result =
+      Correct(candidates, cameras, setup, correct_options, annotations, options.annotations);
 
   const fs::path dir = experiment / "df3d" / "pose3d";
   fs::create_directories(dir);

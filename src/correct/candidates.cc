@@ -20,9 +20,10 @@ int CandidateArray::Count(int camera, int frame, int joint) const {
   return n;
 }
 
-CandidateArray ReadCandidates(const std::filesystem::path& path, const Rig& rig, const Skeleton& skeleton) {
-  const NpyArray array = ReadNpy(path);
-  const auto& s = array.shape;
+namespace {
+
+void CheckShape(const std::filesystem::path& path, const std::vector<std::size_t>& s,
+                const std::string& descr, const Rig& rig, const Skeleton& skeleton) {
   if (s.size() != 5 || s[0] != static_cast<std::size_t>(rig.num_cameras()) ||
       s[2] != static_cast<std::size_t>(skeleton.num_joints()) || s[3] < 1 || s[4] != 3) {
     std::string shape;
@@ -30,20 +31,67 @@ CandidateArray ReadCandidates(const std::filesystem::path& path, const Rig& rig,
     ThrowInputError("{}: shape ({}), expected (cameras = {}, frames, joints = {}, K, 3)", path.string(),
                     shape, rig.num_cameras(), skeleton.num_joints());
   }
-  const float* data = array.data<float>();
-  return CandidateArray(static_cast<int>(s[0]), static_cast<int>(s[1]), static_cast<int>(s[2]),
-                        static_cast<int>(s[3]), std::vector<float>(data, data + array.size()));
+  if (descr != "<f4") ThrowInputError("{}: dtype '{}', expected float32 ('<f4')", path.string(), descr);
+}
+
+}  // namespace
+
+CandidateArray CandidateArraySource::Read(int first, int count) const {
+  DF3D_CHECK(first >= 0 && count >= 0 && first + count <= array_.frames());
+  std::vector<float> values;
+  values.reserve(static_cast<std::size_t>(array_.cameras()) * count * array_.joints() * array_.peaks() * 3);
+  const std::size_t frame_values = static_cast<std::size_t>(array_.joints()) * array_.peaks() * 3;
+  for (int c = 0; c < array_.cameras(); ++c) {
+    const float* begin = array_.Peaks(c, first, 0);
+    values.insert(values.end(), begin, begin + frame_values * count);
+  }
+  return CandidateArray(array_.cameras(), count, array_.joints(), array_.peaks(), std::move(values));
+}
+
+CandidateFile::CandidateFile(std::filesystem::path path, const Rig& rig, const Skeleton& skeleton)
+    : path_(std::move(path)), header_(ReadNpyHeader(path_)) {
+  CheckShape(path_, header_.shape, header_.descr, rig, skeleton);
+  cameras_ = static_cast<int>(header_.shape[0]);
+  frames_ = static_cast<int>(header_.shape[1]);
+  joints_ = static_cast<int>(header_.shape[2]);
+  peaks_ = static_cast<int>(header_.shape[3]);
+}
+
+CandidateArray CandidateFile::Read(int first, int count) const {
+  DF3D_CHECK(first >= 0 && count >= 0 && first + count <= frames_);
+  const std::size_t frame_values = static_cast<std::size_t>(joints_) * peaks_ * 3;
+  std::vector<float> values(cameras_ * frame_values * count);
+  for (int c = 0; c < cameras_; ++c) {
+    const std::size_t offset = (static_cast<std::size_t>(c) * frames_ + first) * frame_values * sizeof(float);
+    ReadNpyData(path_, header_, offset, frame_values * count * sizeof(float),
+                values.data() + c * frame_values * count);
+  }
+  return CandidateArray(cameras_, count, joints_, peaks_, std::move(values));
+}
+
+CandidateArray ReadCandidates(const std::filesystem::path& path, const Rig& rig, const Skeleton& skeleton) {
+  const CandidateFile file(path, rig, skeleton);
+  return file.Read(0, file.frames());
+}
+
+void CheckAnnotations(std::span<const Detection2D> annotations, const Rig& rig, int frames,
+                      const std::string& origin) {
+  for (const Detection2D& a : annotations) {
+    if (rig.CameraIndex(a.camera) < 0 || a.frame < 0 || a.frame >= frames) {
+      ThrowInputError("{}: frame {}, camera {}: outside the candidates (frames 0..{}, the rig's cameras)",
+                      origin, a.frame, a.camera, frames - 1);
+    }
+  }
 }
 
 void ApplyAnnotations(std::span<const Detection2D> annotations, const Rig& rig, const std::string& origin,
-                      CandidateArray* candidates) {
+                      CandidateArray* candidates, int first_frame) {
   for (const Detection2D& a : annotations) {
     const int c = rig.CameraIndex(a.camera);
-    if (c < 0 || a.frame < 0 || a.frame >= candidates->frames()) {
-      ThrowInputError("{}: frame {}, camera {}: outside the candidates (frames 0..{}, the rig's cameras)",
-                      origin, a.frame, a.camera, candidates->frames() - 1);
-    }
-    float* p = candidates->MutablePeaks(c, a.frame, a.joint);
+    if (c < 0 || a.frame < 0) CheckAnnotations({&a, 1}, rig, first_frame + candidates->frames(), origin);
+    const int frame = a.frame - first_frame;
+    if (frame < 0 || frame >= candidates->frames()) continue;
+    float* p = candidates->MutablePeaks(c, frame, a.joint);
     for (int i = 0; i < candidates->peaks() * 3; ++i) p[i] = std::nanf("");
     p[0] = static_cast<float>(a.x);
     p[1] = static_cast<float>(a.y);

@@ -15,11 +15,11 @@ namespace {
 
 constexpr std::size_t kFramesPerChunk = 32;
 
-// Plain triangulation of the strongest candidate of every heatmap, for learning the priors.
-Points3D TriangulateArgmax(const CandidateArray& candidates, const CameraGroup& cameras,
-                           const VisibilityMask& visible, double subset_threshold_px, int threads) {
-  const Triangulator triangulator(cameras, {.subset_threshold_px = subset_threshold_px});
-  Points3D points = Points3D::Unknown(candidates.frames(), candidates.joints());
+// Plain triangulation of the strongest candidate of every heatmap, for learning the priors, into
+// rows first_row.. of `points_out`.
+void TriangulateArgmax(const CandidateArray& candidates, const Triangulator& triangulator,
+                       const VisibilityMask& visible, int threads, int first_row, Points3D* points_out) {
+  Points3D& points = *points_out;
   const std::size_t chunks = (candidates.frames() + kFramesPerChunk - 1) / kFramesPerChunk;
   ParallelFor(chunks, threads, [&](std::size_t chunk) {
     const int end = std::min<int>(candidates.frames(), static_cast<int>((chunk + 1) * kFramesPerChunk));
@@ -34,14 +34,14 @@ Points3D TriangulateArgmax(const CandidateArray& candidates, const CameraGroup& 
         }
         const TriangulatedPoint t = triangulator.Triangulate(observations);
         if (!t.ok) continue;
-        points.SetPosition(f, j, t.position);
-        points.error(f, j) = t.error_px;
-        points.score(f, j) = t.score;
-        points.ncams(f, j) = t.num_used;
+        const int row = first_row + f;
+        points.SetPosition(row, j, t.position);
+        points.error(row, j) = t.error_px;
+        points.score(row, j) = t.score;
+        points.ncams(row, j) = t.num_used;
       }
     }
   });
-  return points;
 }
 
 }  // namespace
@@ -69,51 +69,77 @@ CorrectOptions CorrectOptionsFromConfig(const Config& config) {
 
 CorrectionResult Correct(const CandidateArray& candidates, const CameraGroup& cameras, const RigSetup& setup,
                          const CorrectOptions& options) {
+  return Correct(CandidateArraySource(candidates), cameras, setup, options);
+}
+
+CorrectionResult Correct(const CandidateSource& source, const CameraGroup& cameras, const RigSetup& setup,
+                         const CorrectOptions& options, std::span<const Detection2D> annotations,
+                         const std::string& annotations_origin) {
   const auto start = std::chrono::steady_clock::now();
-  DF3D_CHECK(static_cast<int>(cameras.cameras.size()) == candidates.cameras());
   const Skeleton& skeleton = setup.skeleton;
+  const int frames = source.frames(), joints = skeleton.num_joints();
+  const int num_cameras = static_cast<int>(cameras.cameras.size());
+  const int block = std::max(1, options.block_frames);
+  CheckAnnotations(annotations, setup.rig, frames, annotations_origin);
+  auto read = [&](int first) {
+    CandidateArray candidates = source.Read(first, std::min(block, frames - first));
+    DF3D_CHECK(candidates.cameras() == num_cameras && candidates.joints() == joints);
+    ApplyAnnotations(annotations, setup.rig, annotations_origin, &candidates, first);
+    return candidates;
+  };
+
+  // Pass 1: the priors, from a plain triangulation of the strongest candidates.
   CorrectionResult result;
-  const Points3D argmax =
-      TriangulateArgmax(candidates, cameras, setup.visible, options.subset_threshold_px, options.threads);
-  result.priors = LearnBonePriors(argmax, skeleton, options.priors);
+  {
+    const Triangulator triangulator(cameras, {.subset_threshold_px = options.subset_threshold_px});
+    Points3D argmax = Points3D::Unknown(frames, joints);
+    for (int first = 0; first < frames; first += block) {
+      TriangulateArgmax(read(first), triangulator, setup.visible, options.threads, first, &argmax);
+    }
+    result.priors = LearnBonePriors(argmax, skeleton, options.priors);
+  }
   const PictorialStructures solver(cameras, setup.visible, skeleton, result.priors, options.pictorial);
 
-  const int frames = candidates.frames(), joints = candidates.joints(), num_cameras = candidates.cameras();
+  // Pass 2: every frame's MAP pose.
   result.points = Points3D::Unknown(frames, joints);
   std::vector<std::vector<Detection2D>> corrected(frames);
   std::vector<FlaggedFrame> flags(frames);
   std::vector<std::vector<JointCorrection>> counts(frames);
-  const std::size_t chunks = (frames + kFramesPerChunk - 1) / kFramesPerChunk;
-  ParallelFor(chunks, options.threads, [&](std::size_t chunk) {
-    const int end = std::min<int>(frames, static_cast<int>((chunk + 1) * kFramesPerChunk));
-    for (int f = static_cast<int>(chunk * kFramesPerChunk); f < end; ++f) {
-      const CorrectedFrame pose = solver.Solve(candidates, f);
-      counts[f].assign(joints, {});
-      flags[f].frame = f;
-      for (int j = 0; j < joints; ++j) {
-        if (!pose.ok[j]) continue;
-        result.points.SetPosition(f, j, pose.position[j]);
-        result.points.error(f, j) = pose.error_px[j];
-        result.points.score(f, j) = pose.score[j];
-        result.points.ncams(f, j) = pose.ncams[j];
-        for (int c = 0; c < num_cameras; ++c) {
-          const std::size_t slot = static_cast<std::size_t>(c) * joints + j;
-          const int chosen = pose.chosen[slot];
-          if (chosen == -2) continue;
-          ++counts[f][j].detections;
-          if (chosen == -1) {
-            ++counts[f][j].dropped;
-            flags[f].views.push_back({setup.rig.cameras[c].id, j});
-            continue;
+  for (int first = 0; first < frames; first += block) {
+    const CandidateArray candidates = read(first);
+    const std::size_t chunks = (candidates.frames() + kFramesPerChunk - 1) / kFramesPerChunk;
+    ParallelFor(chunks, options.threads, [&](std::size_t chunk) {
+      const int end = std::min<int>(candidates.frames(), static_cast<int>((chunk + 1) * kFramesPerChunk));
+      for (int local = static_cast<int>(chunk * kFramesPerChunk); local < end; ++local) {
+        const int f = first + local;
+        const CorrectedFrame pose = solver.Solve(candidates, local);
+        counts[f].assign(joints, {});
+        flags[f].frame = f;
+        for (int j = 0; j < joints; ++j) {
+          if (!pose.ok[j]) continue;
+          result.points.SetPosition(f, j, pose.position[j]);
+          result.points.error(f, j) = pose.error_px[j];
+          result.points.score(f, j) = pose.score[j];
+          result.points.ncams(f, j) = pose.ncams[j];
+          for (int c = 0; c < num_cameras; ++c) {
+            const std::size_t slot = static_cast<std::size_t>(c) * joints + j;
+            const int chosen = pose.chosen[slot];
+            if (chosen == -2) continue;
+            ++counts[f][j].detections;
+            if (chosen == -1) {
+              ++counts[f][j].dropped;
+              flags[f].views.push_back({setup.rig.cameras[c].id, j});
+              continue;
+            }
+            if (chosen != 0) ++counts[f][j].changed;
+            const float* p = candidates.Peaks(c, local, j);
+            corrected[f].push_back(
+                {f, setup.rig.cameras[c].id, j, p[3 * chosen], p[3 * chosen + 1], p[3 * chosen + 2]});
           }
-          if (chosen != 0) ++counts[f][j].changed;
-          const float* p = candidates.Peaks(c, f, j);
-          corrected[f].push_back(
-              {f, setup.rig.cameras[c].id, j, p[3 * chosen], p[3 * chosen + 1], p[3 * chosen + 2]});
         }
       }
-    }
-  });
+    });
+  }
   result.per_joint.assign(joints, {});
   for (int f = 0; f < frames; ++f) {
     result.corrected.insert(result.corrected.end(), corrected[f].begin(), corrected[f].end());

@@ -91,7 +91,7 @@ void WriteNpy(const std::filesystem::path& path, const std::string& descr,
   });
 }
 
-NpyArray ReadNpy(const std::filesystem::path& path) {
+NpyHeaderInfo ReadNpyHeader(const std::filesystem::path& path) {
   const std::string origin = path.string();
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) ThrowInputError("cannot read {}", origin);
@@ -122,17 +122,16 @@ NpyArray ReadNpy(const std::filesystem::path& path) {
   in.seekg(static_cast<std::streamoff>(prefix));
   in.read(header.data(), static_cast<std::streamsize>(length));
 
-  NpyArray array;
-  array.origin_ = origin;
+  NpyHeaderInfo info;
   std::string descr = DictValue(header, "descr", origin);
   if (descr.size() < 2 || (descr.front() != '\'' && descr.front() != '"')) {
     ThrowInputError("{}: unsupported dtype {} (expected a simple little-endian type)", origin, descr);
   }
-  array.descr = descr.substr(1, descr.size() - 2);
-  if (array.descr.size() == 3 && array.descr[0] == '=') array.descr[0] = '<';
-  if (ItemSize(array.descr) == 0) {
+  info.descr = descr.substr(1, descr.size() - 2);
+  if (info.descr.size() == 3 && info.descr[0] == '=') info.descr[0] = '<';
+  if (ItemSize(info.descr) == 0) {
     ThrowInputError("{}: unsupported dtype '{}' (expected little-endian int, uint, float or bool)", origin,
-                    array.descr);
+                    info.descr);
   }
   if (DictValue(header, "fortran_order", origin) != "False") {
     ThrowInputError("{}: Fortran-ordered arrays are not supported (save with C order)", origin);
@@ -149,20 +148,41 @@ NpyArray ReadNpy(const std::filesystem::path& path) {
     if (!dim.empty()) {
       const auto value = ParseInt(dim);
       if (!value || *value < 0) ThrowInputError("{}: malformed shape {}", origin, shape);
-      array.shape.push_back(static_cast<std::size_t>(*value));
+      info.shape.push_back(static_cast<std::size_t>(*value));
     }
     if (comma == std::string_view::npos) break;
     dims.remove_prefix(comma + 1);
   }
-  const std::size_t expected = array.size() * ItemSize(array.descr);
+  std::size_t count = 1;
+  for (const std::size_t d : info.shape) count *= d;
+  const std::size_t expected = count * ItemSize(info.descr);
   const std::size_t available = file_size - prefix - length;
   if (available != expected) {
     ThrowInputError("{}: {} bytes of data, but shape {} of '{}' needs {} (truncated file?)", origin,
-                    available, shape, array.descr, expected);
+                    available, shape, info.descr, expected);
   }
-  array.bytes.resize(expected);
-  in.read(reinterpret_cast<char*>(array.bytes.data()), static_cast<std::streamsize>(expected));
-  if (static_cast<std::size_t>(in.gcount()) != expected) ThrowInputError("{}: error while reading", origin);
+  info.data_offset = prefix + length;
+  return info;
+}
+
+void ReadNpyData(const std::filesystem::path& path, const NpyHeaderInfo& header, std::size_t offset,
+                 std::size_t bytes, void* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowInputError("cannot read {}", path.string());
+  in.seekg(static_cast<std::streamoff>(header.data_offset + offset));
+  in.read(static_cast<char*>(out), static_cast<std::streamsize>(bytes));
+  if (static_cast<std::size_t>(in.gcount()) != bytes)
+    ThrowInputError("{}: error while reading", path.string());
+}
+
+NpyArray ReadNpy(const std::filesystem::path& path) {
+  const NpyHeaderInfo header = ReadNpyHeader(path);
+  NpyArray array;
+  array.origin_ = path.string();
+  array.descr = header.descr;
+  array.shape = header.shape;
+  array.bytes.resize(array.size() * ItemSize(array.descr));
+  ReadNpyData(path, header, 0, array.bytes.size(), array.bytes.data());
   return array;
 }
 

@@ -126,7 +126,7 @@ TEST(Correct, AnAnnotationIsTheOnlyCandidate) {
   EXPECT_TRUE(used);
   const Detection2D outside{99, 1, 0, 1.0, 1.0, 1.0};
   try {
-    ApplyAnnotations({&outside, 1}, FlyRig().rig, "annotations.csv", &p.candidates);
+    CheckAnnotations({&outside, 1}, FlyRig().rig, p.candidates.frames(), "annotations.csv");
     ADD_FAILURE() << "expected an InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("annotations.csv: frame 99, camera 1"), std::string::npos)
@@ -154,6 +154,42 @@ TEST(Correct, MissingCandidatesGiveMissingJointsNeverInventedOnes) {
   for (const auto& d : result.corrected) EXPECT_FALSE(d.frame == frame && d.joint == joint);
   // The other joints of the frame are still there.
   EXPECT_GT(result.points.ncams(frame, FlyRig().skeleton.JointIndex("RF_tibia_tarsus")), 1);
+}
+
+TEST(Correct, StreamingFromTheFileInSmallBlocksGivesTheSameResult) {
+  const Problem p = MakeProblem(40, 8);
+  testing::TempDir dir;
+  std::vector<float> values;
+  const CandidateArraySource all(p.candidates);
+  const CandidateArray copy = all.Read(0, 40);
+  for (int c = 0; c < copy.cameras(); ++c) {
+    const float* begin = copy.Peaks(c, 0, 0);
+    values.insert(values.end(), begin, begin + 40 * copy.joints() * copy.peaks() * 3);
+  }
+  WriteNpy(dir / "candidates.npy",
+           {static_cast<std::size_t>(copy.cameras()), 40, static_cast<std::size_t>(copy.joints()),
+            static_cast<std::size_t>(copy.peaks()), 3},
+           values.data());
+  const CandidateFile file(dir / "candidates.npy", FlyRig().rig, FlyRig().skeleton);
+  EXPECT_EQ(file.frames(), 40);
+  CorrectOptions options = CorrectOptionsFromConfig(Config());
+  const CorrectionResult whole = Correct(p.candidates, p.recording.true_cameras, FlyRig(), options);
+  options.block_frames = 7;  // blocks that do not divide the recording
+  const CorrectionResult blocks = Correct(file, p.recording.true_cameras, FlyRig(), options);
+  ASSERT_EQ(whole.corrected.size(), blocks.corrected.size());
+  for (std::size_t i = 0; i < whole.corrected.size(); ++i) {
+    EXPECT_EQ(whole.corrected[i].frame, blocks.corrected[i].frame);
+    EXPECT_EQ(whole.corrected[i].x, blocks.corrected[i].x);
+  }
+  for (int f = 0; f < 40; ++f) {
+    for (int j = 0; j < 38; ++j) {
+      if (whole.points.ncams(f, j) == 0) {
+        EXPECT_EQ(blocks.points.ncams(f, j), 0);
+      } else {
+        EXPECT_EQ(whole.points.Position(f, j), blocks.points.Position(f, j));
+      }
+    }
+  }
 }
 
 TEST(Correct, ReadingRejectsAWrongShape) {

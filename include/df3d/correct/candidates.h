@@ -10,6 +10,7 @@
 
 #include "df3d/geometry/rig.h"
 #include "df3d/geometry/skeleton.h"
+#include "df3d/io/npy.h"
 #include "df3d/io/points2d.h"
 
 namespace df3d {
@@ -41,13 +42,53 @@ class CandidateArray {
   std::vector<float> values_;
 };
 
-// Throws InputError naming the file if the array is not float32 of 5 dimensions with one camera
-// per rig camera, the skeleton's joints and 3 values per peak.
+// Where the correct stage reads candidates from, a block of frames at a time.
+class CandidateSource {
+ public:
+  virtual ~CandidateSource() = default;
+  virtual int frames() const = 0;
+  // Frames [first, first + count), numbered from 0 in the result.
+  virtual CandidateArray Read(int first, int count) const = 0;
+};
+
+// An array in memory as a source.
+class CandidateArraySource : public CandidateSource {
+ public:
+  explicit CandidateArraySource(const CandidateArray& array) : array_(array) {}
+  int frames() const override { return array_.frames(); }
+  CandidateArray Read(int first, int count) const override;
+
+ private:
+  const CandidateArray& array_;
+};
+
+// candidates.npy read a block of frames at a time, so memory does not grow with the recording.
+// The constructor throws InputError naming the file if the array is not float32 of 5 dimensions
+// with one camera per rig camera, the skeleton's joints and 3 values per peak.
+class CandidateFile : public CandidateSource {
+ public:
+  CandidateFile(std::filesystem::path path, const Rig& rig, const Skeleton& skeleton);
+  int frames() const override { return frames_; }
+  CandidateArray Read(int first, int count) const override;
+
+ private:
+  std::filesystem::path path_;
+  NpyHeaderInfo header_;
+  int cameras_ = 0, frames_ = 0, joints_ = 0, peaks_ = 0;
+};
+
+// The whole file in memory (same checks).
 CandidateArray ReadCandidates(const std::filesystem::path& path, const Rig& rig, const Skeleton& skeleton);
 
-// Manual annotations: each annotated (frame, camera, joint) becomes the only candidate of its
-// heatmap, with value 1. Throws InputError naming `origin` for a frame or camera outside the array.
+// Throws InputError naming `origin` for an annotation of a frame outside [0, frames) or of a camera
+// not in the rig.
+void CheckAnnotations(std::span<const Detection2D> annotations, const Rig& rig, int frames,
+                      const std::string& origin);
+
+// Manual annotations: each annotated (frame, camera, joint) among the frames [first_frame,
+// first_frame + candidates->frames()) becomes the only candidate of its heatmap, with value 1.
+// Throws InputError as CheckAnnotations.
 void ApplyAnnotations(std::span<const Detection2D> annotations, const Rig& rig, const std::string& origin,
-                      CandidateArray* candidates);
+                      CandidateArray* candidates, int first_frame = 0);
 
 }  // namespace df3d

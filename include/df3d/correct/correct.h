@@ -21,6 +21,9 @@ struct CorrectOptions {
   int flag_min_views = 2;
   // Consensus threshold of the plain triangulation the priors are learned from.
   double subset_threshold_px = 30.0;
+  // Candidates are read and solved this many frames at a time: memory does not grow with the
+  // recording beyond its outputs.
+  int block_frames = 256;
   int threads = 0;  // 0: every core
 };
 
@@ -45,7 +48,11 @@ struct CorrectionResult {
   double seconds = 0.0;
 };
 
-// `cameras` in the rig's order. Throws InputError if the candidates' cameras or frames do not fit.
+// `cameras` in the rig's order; `annotations` (manual, points2d rows) replace the candidates of
+// their heatmaps. Reads the source twice: once for the priors, once to correct.
+CorrectionResult Correct(const CandidateSource& source, const CameraGroup& cameras, const RigSetup& setup,
+                         const CorrectOptions& options, std::span<const Detection2D> annotations = {},
+                         const std::string& annotations_origin = "annotations");
 CorrectionResult Correct(const CandidateArray& candidates, const CameraGroup& cameras, const RigSetup& setup,
                          const CorrectOptions& options);
 

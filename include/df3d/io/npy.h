@@ -56,6 +56,18 @@ struct NpyArray {
 // that does not match the shape.
 NpyArray ReadNpy(const std::filesystem::path& path);
 
+// The header alone (checked as ReadNpy does, against the file's size), and where the data starts,
+// for reading a large array a piece at a time.
+struct NpyHeaderInfo {
+  std::string descr;
+  std::vector<std::size_t> shape;
+  std::size_t data_offset = 0;  // bytes from the start of the file
+};
+NpyHeaderInfo ReadNpyHeader(const std::filesystem::path& path);
+// Reads `bytes` bytes from `offset` bytes into the data.
+void ReadNpyData(const std::filesystem::path& path, const NpyHeaderInfo& header, std::size_t offset,
+                 std::size_t bytes, void* out);
+
 // Writes atomically.
 void WriteNpy(const std::filesystem::path& path, const std::string& descr,
               const std::vector<std::size_t>& shape, const void* data, std::size_t num_bytes);
