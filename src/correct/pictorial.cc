@@ -66,6 +66,18 @@ CorrectedFrame PictorialStructures::Solve(const CandidateArray& candidates, int 
     }
   }
   auto count_of = [&](int c, int j) { return count[static_cast<std::size_t>(c) * joints + j]; };
+  // Undistorted normalised coordinates of the candidates that form hypotheses, once per frame.
+  const int pairs_k = options_.pair_candidates;
+  std::vector<Eigen::Vector2d> normalized(count.size() * pairs_k);
+  for (int c = 0; c < num_cameras; ++c) {
+    for (int j = 0; j < joints; ++j) {
+      const std::size_t slot = static_cast<std::size_t>(c) * joints + j;
+      const float* peaks = candidates.Peaks(c, frame, j);
+      for (int i = 0; i < std::min(pairs_k, count[slot]); ++i) {
+        normalized[slot * pairs_k + i] = triangulator_.Normalize({c, {peaks[3 * i], peaks[3 * i + 1]}, 1.0});
+      }
+    }
+  }
   // log heatmap likelihood of camera c at pixel q, from its best candidate: log(value) - d^2/2s^2.
   const double log_floor = std::log(options_.floor);
   auto likelihood = [&](int c, int j, const Eigen::Vector2d& q) {
@@ -103,8 +115,11 @@ CorrectedFrame PictorialStructures::Solve(const CandidateArray& candidates, int 
           for (int ib = 0; ib < nb; ++ib) {
             const PointObservation pair[2] = {{ca, {pa[3 * ia], pa[3 * ia + 1]}, 1.0},
                                               {cb, {pb[3 * ib], pb[3 * ib + 1]}, 1.0}};
-            const TriangulatedPoint p = triangulator_.Triangulate(pair);
-            if (p.ok) raw.push_back(p.position);
+            const Eigen::Vector2d pair_normalized[2] = {
+                normalized[(static_cast<std::size_t>(ca) * joints + j) * pairs_k + ia],
+                normalized[(static_cast<std::size_t>(cb) * joints + j) * pairs_k + ib]};
+            Eigen::Vector3d x;
+            if (triangulator_.TriangulateNormalized(pair, pair_normalized, &x)) raw.push_back(x);
           }
         }
       }

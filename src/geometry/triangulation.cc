@@ -106,6 +106,20 @@ bool Triangulator::Solve(std::span<const PointObservation> observations, const E
   return x.allFinite();
 }
 
+bool Triangulator::TriangulateNormalized(std::span<const PointObservation> observations,
+                                         std::span<const Eigen::Vector2d> normalized,
+                                         Eigen::Vector3d* point) const {
+  const int n = static_cast<int>(observations.size());
+  if (n > kMaxTriangulationCameras || normalized.size() != observations.size()) {
+    throw std::invalid_argument("TriangulateNormalized: " + std::to_string(n) + " observations, " +
+                                std::to_string(normalized.size()) + " normalised points");
+  }
+  double weights[kMaxTriangulationCameras];
+  for (int i = 0; i < n; ++i) weights[i] = Weight(options_, observations[i].score);
+  const std::uint32_t all = n == 32 ? ~0u : (1u << n) - 1u;
+  return Solve(observations, normalized.data(), weights, all, point);
+}
+
 TriangulatedPoint Triangulator::Triangulate(std::span<const PointObservation> observations) const {
   const int n = static_cast<int>(observations.size());
   if (n > kMaxTriangulationCameras) {

@@ -58,6 +58,11 @@ class Triangulator {
   // unknown camera index.
   TriangulatedPoint Triangulate(std::span<const PointObservation> observations) const;
 
+  // The same from detections whose undistorted normalised coordinates (Normalize) are known: no
+  // undistortion, no best subset. False where Triangulate would not be ok.
+  bool TriangulateNormalized(std::span<const PointObservation> observations,
+                             std::span<const Eigen::Vector2d> normalized, Eigen::Vector3d* point) const;
+
   // Undistorted normalised coordinates of a detection.
   Eigen::Vector2d Normalize(const PointObservation& observation) const;
   // Reprojection error (pixels, with distortion) of `point` for one detection.
