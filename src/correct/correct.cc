@@ -58,6 +58,7 @@ CorrectOptions CorrectOptionsFromConfig(const Config& config) {
   o.priors.confident_error_px = config.Double("correct.confident_error_px");
   o.priors.min_samples = static_cast<int>(config.Int("correct.min_prior_samples"));
   o.flag_min_views = static_cast<int>(config.Int("correct.flag_min_views"));
+  o.priors_file = config.String("correct.priors_file");
   o.threads = static_cast<int>(config.Int("correct.threads"));
   if (o.pictorial.pair_candidates < 1 || o.pictorial.max_hypotheses < 1 || !(o.pictorial.sigma_px > 0.0) ||
       !(o.pictorial.floor > 0.0 && o.pictorial.floor < 1.0)) {
@@ -88,9 +89,11 @@ CorrectionResult Correct(const CandidateSource& source, const CameraGroup& camer
     return candidates;
   };
 
-  // Pass 1: the priors, from a plain triangulation of the strongest candidates.
+  // Pass 1: the priors, from a plain triangulation of the strongest candidates (or a file).
   CorrectionResult result;
-  {
+  if (!options.priors_file.empty()) {
+    result.priors = ReadBonePriors(options.priors_file, skeleton);
+  } else {
     const Triangulator triangulator(cameras, {.subset_threshold_px = options.subset_threshold_px});
     Points3D argmax = Points3D::Unknown(frames, joints);
     for (int first = 0; first < frames; first += block) {

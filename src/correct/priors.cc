@@ -1,9 +1,13 @@
 #include "df3d/correct/priors.h"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 
+#include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
 
 namespace df3d {
@@ -84,6 +88,51 @@ std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& s
       const double common = m * (1.0 - m) / v - 1.0;
       prior.alpha = std::max(1.01, m * common);
       prior.beta_b = std::max(1.01, (1.0 - m) * common);
+      prior.Tabulate();
+    }
+    priors.push_back(prior);
+  }
+  return priors;
+}
+
+std::vector<BonePrior> ReadBonePriors(const std::filesystem::path& path, const Skeleton& skeleton) {
+  const std::string origin = path.string();
+  nlohmann::json report;
+  try {
+    report = nlohmann::json::parse(ReadTextFile(path));
+  } catch (const nlohmann::json::exception& e) {
+    ThrowInputError("{}: not JSON ({})", origin, e.what());
+  }
+  if (!report.is_object() || !report.contains("bone_priors") || !report["bone_priors"].is_array()) {
+    ThrowInputError("{}: no \"bone_priors\" array (expected a report.json of df3d correct)", origin);
+  }
+  std::vector<BonePrior> priors;
+  int index = 0;
+  for (const auto& entry : report["bone_priors"]) {
+    const std::string where = fmt::format("{}: bone_priors[{}]", origin, index++);
+    auto number = [&](const char* key) {
+      if (!entry.contains(key) || !entry[key].is_number() || !(entry[key].get<double>() > 0.0)) {
+        ThrowInputError("{}: \"{}\" must be a positive number", where, key);
+      }
+      return entry[key].get<double>();
+    };
+    const std::string bone = entry.value("bone", "");
+    const auto dash = bone.find('-');
+    const int a = dash == std::string::npos ? -1 : skeleton.JointIndex(bone.substr(0, dash));
+    const int b = dash == std::string::npos ? -1 : skeleton.JointIndex(bone.substr(dash + 1));
+    if (a < 0 || b < 0)
+      ThrowInputError("{}: bone '{}' is not two joints of skeleton '{}'", where, bone, skeleton.name());
+    BonePrior prior;
+    prior.parent = a;
+    prior.child = b;
+    prior.mean = number("mean");
+    prior.sd = number("sd");
+    prior.samples = entry.value("samples", 0);
+    prior.beta = entry.value("distribution", "gaussian") == "beta";
+    if (prior.beta) {
+      prior.alpha = number("alpha");
+      prior.beta_b = number("beta");
+      prior.scale = number("scale");
       prior.Tabulate();
     }
     priors.push_back(prior);

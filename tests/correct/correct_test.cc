@@ -192,6 +192,38 @@ TEST(Correct, StreamingFromTheFileInSmallBlocksGivesTheSameResult) {
   }
 }
 
+TEST(Correct, PriorsFromAnEarlierReport) {
+  const Problem p = MakeProblem(60, 9);
+  const CorrectOptions options = CorrectOptionsFromConfig(Config());
+  const CorrectionResult learned = Correct(p.candidates, p.recording.true_cameras, FlyRig(), options);
+  testing::TempDir dir;
+  testing::WriteFile(dir / "report.json", FormatCorrectionReport(learned, FlyRig().skeleton));
+  const std::vector<BonePrior> read = ReadBonePriors(dir / "report.json", FlyRig().skeleton);
+  ASSERT_EQ(read.size(), learned.priors.size());
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    EXPECT_EQ(read[i].parent, learned.priors[i].parent);
+    EXPECT_DOUBLE_EQ(read[i].mean, learned.priors[i].mean);
+    EXPECT_EQ(read[i].beta, learned.priors[i].beta);
+    EXPECT_NEAR(read[i].LogDensity(0.5), learned.priors[i].LogDensity(0.5), 1e-9);
+  }
+  Config config;
+  config.Set("correct.priors_file=" + (dir / "report.json").string());
+  const CorrectionResult reused =
+      Correct(p.candidates, p.recording.true_cameras, FlyRig(), CorrectOptionsFromConfig(config));
+  EXPECT_EQ(reused.corrected.size(), learned.corrected.size());
+
+  testing::WriteFile(dir / "bad.json",
+                     R"({"bone_priors": [{"bone": "RF_knee-RF_foot", "mean": 1, "sd": 1}]})");
+  try {
+    ReadBonePriors(dir / "bad.json", FlyRig().skeleton);
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json: bone_priors[0]: bone 'RF_knee-RF_foot'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Correct, ReadingRejectsAWrongShape) {
   testing::TempDir dir;
   const std::vector<float> values(6 * 2 * 38 * 10 * 3, 0.0f);

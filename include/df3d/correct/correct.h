@@ -17,6 +17,8 @@ namespace df3d {
 struct CorrectOptions {
   PictorialOptions pictorial;
   PriorOptions priors;
+  // A report.json of an earlier run whose bone priors to use instead of learning them (empty: learn).
+  std::string priors_file;
   // A frame is flagged when this many (camera, joint) views have no candidate near the pose.
   int flag_min_views = 2;
   // Consensus threshold of the plain triangulation the priors are learned from.

@@ -3,6 +3,7 @@
 // most; learned by maximum likelihood from the confident frames of the experiment.
 #pragma once
 
+#include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
@@ -48,5 +49,10 @@ struct PriorOptions {
 // and its mirror image share one. Bones with too few samples are left out.
 std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& skeleton,
                                        const PriorOptions& options);
+
+// The `bone_priors` of a report.json an earlier `df3d correct` wrote (learned on a long, clean
+// recording and reused). Throws InputError naming the file and entry for an unknown bone or a
+// missing or non-positive value.
+std::vector<BonePrior> ReadBonePriors(const std::filesystem::path& path, const Skeleton& skeleton);
 
 }  // namespace df3d
