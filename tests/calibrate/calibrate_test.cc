@@ -13,15 +13,13 @@
 #include "df3d/io/calibration.h"
 #include "df3d/synth/recording.h"
 #include "df3d/util/error.h"
+#include "fly_rig.h"
 #include "testing.h"
 
 namespace df3d {
 namespace {
 
-const RigSetup& FlyRig() {
-  static const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
-  return setup;
-}
+using testing::FlyRig;
 
 struct Problem {
   synth::Recording recording;
@@ -101,10 +99,7 @@ TEST(Calibrate, WithoutThePriorsTheTwoHalvesDrift) {
 TEST(Calibrate, FromTheNominalRingToo) {
   const Problem p = MakeProblem(60, 0.05, 11);
   const CameraGroup nominal = NominalCameras(FlyRig().rig);
-  const ObservationSet set = [&] {
-    ObservationSet s = p.set;  // camera indices are the same: both in the rig's order
-    return s;
-  }();
+  const ObservationSet& set = p.set;  // camera indices are the same: both in the rig's order
   const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
   const CalibrationResult result = Calibrate(set, nominal, FlyRig().skeleton, options);
   const CalibrationAccuracy ours =

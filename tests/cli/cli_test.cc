@@ -3,36 +3,18 @@
 
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/hash.h"
+#include "run_df3d.h"
 #include "testing.h"
 
 namespace df3d {
 namespace {
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result RunDf3d(std::vector<std::string> args) {
-  args.insert(args.begin(), "df3d");
-  std::vector<const char*> argv;
-  for (const auto& arg : args) argv.push_back(arg.c_str());
-  std::ostringstream out, err;
-  Result result;
-  result.code = cli::Main(static_cast<int>(argv.size()), argv.data(), out, err);
-  result.out = out.str();
-  result.err = err.str();
-  return result;
-}
-
-bool Contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using Result = testing::Df3dResult;
+using testing::Contains;
+using testing::RunDf3d;
 
 // A copy of the sample's images/ as symlinks (fast, and the sample stays untouched).
 fs::path LinkSample(const fs::path& sample, const fs::path& into, const std::string& from = "images") {

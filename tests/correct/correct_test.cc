@@ -9,15 +9,13 @@
 #include "df3d/io/npy.h"
 #include "df3d/synth/recording.h"
 #include "df3d/util/error.h"
+#include "fly_rig.h"
 #include "testing.h"
 
 namespace df3d {
 namespace {
 
-const RigSetup& FlyRig() {
-  static const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
-  return setup;
-}
+using testing::FlyRig;
 
 struct Problem {
   synth::Recording recording;
