@@ -12,6 +12,7 @@
 #include "costs.h"
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
+#include "df3d/util/stats.h"
 
 namespace df3d {
 namespace {
@@ -27,12 +28,6 @@ using CameraParameters = std::array<double, internal::kCameraBlockSize>;
 int Root(std::vector<int>& parent, int j) {
   while (parent[j] != j) j = parent[j] = parent[parent[j]];
   return j;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
 }
 
 // Everything the problem's parameter blocks point into; it must outlive the solve.

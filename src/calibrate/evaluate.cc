@@ -5,15 +5,10 @@
 #include <cmath>
 
 #include "df3d/util/error.h"
+#include "df3d/util/stats.h"
 
 namespace df3d {
 namespace {
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  return values[values.size() / 2];
-}
 
 double MedianErrorAfterFit(const std::vector<Eigen::Vector3d>& estimated,
                            const std::vector<Eigen::Vector3d>& truth) {

@@ -7,6 +7,7 @@
 
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
+#include "df3d/util/stats.h"
 
 namespace df3d {
 namespace {
@@ -125,7 +126,7 @@ std::vector<TriangulatedPoint> TriangulateTracks(const ObservationSet& set, cons
 }
 
 ReprojectionStats ComputeReprojectionStats(const ObservationSet& set, const Triangulator& triangulator,
-                                           std::span<const TriangulatedPoint> points, bool inliers_only) {
+                                           std::span<const TriangulatedPoint> points, bool used_only) {
   DF3D_CHECK(points.size() == set.tracks.size());
   const std::size_t cameras = triangulator.cameras().cameras.size();
   ReprojectionStats stats;
@@ -138,7 +139,7 @@ ReprojectionStats ComputeReprojectionStats(const ObservationSet& set, const Tria
     if (!points[t].ok) continue;
     const Track& track = set.tracks[t];
     for (int i = track.begin; i < track.begin + track.count; ++i) {
-      if (inliers_only && !set.inlier[i]) continue;
+      if (used_only && !(points[t].used >> (i - track.begin) & 1u)) continue;
       const double e = triangulator.ReprojectionError(points[t].position, set.observations[i]);
       const int c = set.observations[i].camera;
       stats.mean_px[c] += e;
@@ -156,8 +157,7 @@ ReprojectionStats ComputeReprojectionStats(const ObservationSet& set, const Tria
   if (!errors.empty()) {
     stats.overall_mean_px = sum / errors.size();
     stats.overall_rmse_px = std::sqrt(sum2 / errors.size());
-    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-    stats.overall_median_px = errors[errors.size() / 2];
+    stats.overall_median_px = Median(std::move(errors));
   }
   return stats;
 }

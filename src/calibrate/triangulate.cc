@@ -36,13 +36,7 @@ TriangulateResult TriangulateDetections(const ObservationSet& set, const CameraG
     ++per_joint[track.joint];
     ++result.triangulated;
   }
-  // Statistics over the detections each point used.
-  ObservationSet used = set;
-  for (std::size_t t = 0; t < set.tracks.size(); ++t) {
-    for (int i = 0; i < set.tracks[t].count; ++i)
-      used.inlier[set.tracks[t].begin + i] = points[t].used >> i & 1u;
-  }
-  result.stats = ComputeReprojectionStats(used, triangulator, points, true);
+  result.stats = ComputeReprojectionStats(set, triangulator, points, true);
   for (int j = 0; j < skeleton.num_joints(); ++j) {
     if (per_joint[j] == 0) {
       result.warnings.push_back(

@@ -26,7 +26,11 @@ PictorialStructures::PictorialStructures(const CameraGroup& cameras, const Visib
       options_(options),
       triangulator_(cameras, {.refine_iterations = 0, .weight_by_score = false}),
       refiner_(cameras, {.refine_iterations = 3}) {
-  for (const Camera& camera : cameras_.cameras) rotation_.push_back(camera.RotationMatrix());
+  for (const Camera& camera : cameras_.cameras) {
+    rotation_.push_back(camera.RotationMatrix());
+    distorted_.push_back(
+        std::any_of(camera.distortion.begin(), camera.distortion.end(), [](double k) { return k != 0.0; }));
+  }
   neighbours_.resize(skeleton.num_joints());
   for (const auto& [a, b] : skeleton.bones()) {
     const BonePrior* prior = nullptr;
@@ -48,7 +52,7 @@ CorrectedFrame PictorialStructures::Solve(const CandidateArray& candidates, int 
     const Camera& camera = cameras_.cameras[c];
     const Eigen::Vector3d p = rotation_[c] * x + camera.translation;
     Eigen::Vector2d n(p.x() / p.z(), p.y() / p.z());
-    n = camera.DistortNormalized(n);
+    if (distorted_[c]) n = camera.DistortNormalized(n);
     return {camera.intrinsics[0] * n.x() + camera.intrinsics[2],
             camera.intrinsics[1] * n.y() + camera.intrinsics[3]};
   };

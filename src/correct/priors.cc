@@ -9,6 +9,7 @@
 
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
+#include "df3d/util/stats.h"
 
 namespace df3d {
 namespace {
@@ -67,19 +68,17 @@ std::vector<BonePrior> LearnBonePriors(const Points3D& points, const Skeleton& s
   for (const auto& [a, b] : bones) {
     const auto it = samples.find(key(a, b));
     if (it == samples.end() || static_cast<int>(it->second.size()) < options.min_samples) continue;
-    std::vector<double> s = it->second;
+    const std::vector<double>& s = it->second;
     BonePrior prior;
     prior.parent = a;
     prior.child = b;
     prior.samples = static_cast<int>(s.size());
     // Robust moments: median and scaled median absolute deviation (a few wrong frames remain).
-    std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
-    const double median = s[s.size() / 2];
+    const double median = Median(s);
     std::vector<double> deviation;
     for (const double v : s) deviation.push_back(std::abs(v - median));
-    std::nth_element(deviation.begin(), deviation.begin() + deviation.size() / 2, deviation.end());
     prior.mean = median;
-    prior.sd = std::max(options.min_sd, 1.4826 * deviation[deviation.size() / 2]);
+    prior.sd = std::max(options.min_sd, 1.4826 * Median(std::move(deviation)));
     for (const auto& suffix : options.beta_children) prior.beta |= EndsWith(skeleton.joint_name(b), suffix);
     if (prior.beta) {
       // Method of moments on length / (2 x median), which lies in (0, 1).

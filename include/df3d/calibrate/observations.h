@@ -63,9 +63,9 @@ struct ReprojectionStats {
   int total = 0;
 };
 
-// Errors of every observation (or the inliers only) against the triangulated points; tracks
-// that could not be triangulated count nowhere.
+// Errors of every observation (or only those each point was triangulated from, its `used` bits)
+// against the triangulated points; tracks that could not be triangulated count nowhere.
 ReprojectionStats ComputeReprojectionStats(const ObservationSet& set, const Triangulator& triangulator,
-                                           std::span<const TriangulatedPoint> points, bool inliers_only);
+                                           std::span<const TriangulatedPoint> points, bool used_only);
 
 }  // namespace df3d

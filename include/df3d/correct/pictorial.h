@@ -71,6 +71,7 @@ class PictorialStructures {
   Triangulator triangulator_;  // linear, for the hypotheses
   Triangulator refiner_;       // refined, for the final points
   std::vector<Eigen::Matrix3d> rotation_;
+  std::vector<char> distorted_;  // per camera: any non-zero distortion coefficient
   // Bones between joints, both directions, for building each frame's forest.
   std::vector<std::vector<std::pair<int, const BonePrior*>>> neighbours_;
 };
