@@ -131,13 +131,12 @@ int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, s
 
   if (in_experiment) {
     config.Write(experiment / "df3d" / "config.toml");
-    std::vector<std::string> stage_inputs = {fs::relative(options.points2d, experiment).string()};
+    std::vector<std::string> stage_inputs = {ExperimentPath(options.points2d, experiment)};
     std::map<std::string, std::string> parameters = inputs.parameters;
     parameters["initial"] = "\"" + initial_origin + "\"";
-    RecordStage(
-        experiment, "calibrate", stage_inputs, parameters,
-        {fs::relative(options.out, experiment).string(), fs::relative(options.report, experiment).string()},
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    RecordStage(experiment, "calibrate", stage_inputs, parameters,
+                {ExperimentPath(options.out, experiment), ExperimentPath(options.report, experiment)},
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   return kExitOk;
 }

@@ -17,6 +17,12 @@ Config MakeConfig(const GlobalOptions& global) {
   return config;
 }
 
+std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment) {
+  const std::filesystem::path relative = std::filesystem::relative(path, experiment);
+  return relative.empty() || relative.string().starts_with("..") ? std::filesystem::absolute(path).string()
+                                                                 : relative.string();
+}
+
 int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"df3d: 3D pose of tethered Drosophila from a ring of synchronised cameras", "df3d"};
   app.set_version_flag("--version", VersionText());

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <functional>
 #include <ostream>
 #include <string>
@@ -36,6 +37,10 @@ Command AddSynthCommand(CLI::App& app, const GlobalOptions& global, std::ostream
 Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+
+// How a stage's manifest names a file: relative to the experiment folder when inside it, else
+// absolute (the manifest's fingerprints are taken relative to the experiment).
+std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment);
 
 // "df3d X.Y.Z" and the versions of the libraries it was built with.
 std::string VersionText();

@@ -38,11 +38,6 @@ CameraGroup InRigOrder(const CameraGroup& group, const Rig& rig, const std::stri
   return ordered;
 }
 
-std::string Relative(const fs::path& path, const fs::path& experiment) {
-  const fs::path relative = fs::relative(path, experiment);
-  return relative.empty() || relative.string().starts_with("..") ? path.string() : relative.string();
-}
-
 int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   Config config = MakeConfig(global);
@@ -99,8 +94,9 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
   out << "wrote " << dir.string()
       << "/{points3d.csv, points2d_corrected.csv, flagged_frames.csv, report.json}\n";
 
-  std::vector<std::string> inputs = {"df3d/pose2d/candidates.npy", Relative(options.calibration, experiment)};
-  if (!options.annotations.empty()) inputs.push_back(Relative(options.annotations, experiment));
+  std::vector<std::string> inputs = {"df3d/pose2d/candidates.npy",
+                                     ExperimentPath(options.calibration, experiment)};
+  if (!options.annotations.empty()) inputs.push_back(ExperimentPath(options.annotations, experiment));
   std::map<std::string, std::string> parameters = {
       {"pair_candidates", std::to_string(correct_options.pictorial.pair_candidates)},
       {"max_hypotheses", std::to_string(correct_options.pictorial.max_hypotheses)},

@@ -83,10 +83,10 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
         {"refine_iterations", std::to_string(triangulate.triangulation.refine_iterations)},
         {"weight_by_score", triangulate.triangulation.weight_by_score ? "true" : "false"},
         {"subset_threshold_px", fmt::format("{}", triangulate.triangulation.subset_threshold_px)}};
-    RecordStage(experiment, "triangulate",
-                {fs::relative(options.points2d, experiment).string(),
-                 fs::relative(options.calibration, experiment).string()},
-                parameters, {fs::relative(options.out, experiment).string()}, seconds);
+    RecordStage(
+        experiment, "triangulate",
+        {ExperimentPath(options.points2d, experiment), ExperimentPath(options.calibration, experiment)},
+        parameters, {ExperimentPath(options.out, experiment)}, seconds);
   }
   return kExitOk;
 }

@@ -143,6 +143,18 @@ TEST(CorrectCli, CorrectsAnExperimentAfterCalibration) {
   const Manifest manifest = Manifest::Load(exp / "df3d" / "manifest.json");
   EXPECT_EQ(CheckStage(manifest, "correct", exp).state, StageState::kDone);
 
+  // A calibration outside the experiment is recorded by its absolute path, so the stage can still
+  // tell whether it changed.
+  fs::copy_file(exp / "truth" / "calibration.toml", dir / "outside.toml");
+  ASSERT_EQ(RunDf3d({"-q", "correct", exp.string(), "--calibration", (dir / "outside.toml").string()}).code,
+            0);
+  const Manifest outside = Manifest::Load(exp / "df3d" / "manifest.json");
+  EXPECT_EQ(outside.Find("correct")->inputs[1].path, fs::absolute(dir / "outside.toml").string());
+  EXPECT_EQ(CheckStage(outside, "correct", exp).state, StageState::kDone);
+  testing::WriteFile(dir / "outside.toml", ReadTextFile(dir / "outside.toml") + "\n");
+  EXPECT_EQ(CheckStage(Manifest::Load(exp / "df3d" / "manifest.json"), "correct", exp).state,
+            StageState::kStale);
+
   // A calibration without camera 2: named, exit 2, the outputs already there stay.
   const std::string before = HashFile(exp / "df3d" / "pose3d" / "points3d.csv");
   CameraGroup six = ReadCalibration(exp / "truth" / "calibration.toml");
