@@ -39,6 +39,12 @@ Problem MakeProblem(int frames, double outliers, std::uint64_t seed) {
   return p;
 }
 
+// Accuracy of `cameras` on the problem's detections against its truth.
+CalibrationAccuracy Accuracy(const Problem& p, const CameraGroup& cameras, double outlier_px) {
+  return EvaluateCalibration(p.set, cameras, p.recording.true_cameras, FlyRig().skeleton,
+                             p.recording.keypoints, outlier_px);
+}
+
 template <typename F>
 void ExpectInputError(F&& f, const std::string& part) {
   try {
@@ -54,15 +60,9 @@ TEST(Calibrate, FromTheRoughRigMatchesTheTrueCameras) {
   const CalibrateOptions options =
       CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, p.recording.rough_cameras);
   const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
-  const auto& truth = p.recording.keypoints;
-  const CalibrationAccuracy ours = EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras,
-                                                       FlyRig().skeleton, truth, options.outlier_px);
-  const CalibrationAccuracy ideal =
-      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton, truth,
-                          options.outlier_px);
-  const CalibrationAccuracy start =
-      EvaluateCalibration(p.set, p.recording.rough_cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          truth, options.outlier_px);
+  const CalibrationAccuracy ours = Accuracy(p, result.cameras, options.outlier_px);
+  const CalibrationAccuracy ideal = Accuracy(p, p.recording.true_cameras, options.outlier_px);
+  const CalibrationAccuracy start = Accuracy(p, p.recording.rough_cameras, options.outlier_px);
   // The targets: inlier RMSE within 5 % of the true cameras', per side and whole-fly
   // median 3D error within 1.5x.
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
@@ -86,12 +86,8 @@ TEST(Calibrate, WithoutThePriorsTheTwoHalvesDrift) {
   const CalibrateOptions options =
       CalibrateOptionsFromConfig(config, FlyRig().skeleton, p.recording.rough_cameras);
   const CalibrationResult result = Calibrate(p.set, p.recording.rough_cameras, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours =
-      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal =
-      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours = Accuracy(p, result.cameras, options.outlier_px);
+  const CalibrationAccuracy ideal = Accuracy(p, p.recording.true_cameras, options.outlier_px);
   EXPECT_LT(ours.right_median, 1.5 * ideal.right_median);
   EXPECT_GT(ours.whole_median, 3.0 * ideal.whole_median);
 }
@@ -102,12 +98,8 @@ TEST(Calibrate, FromTheNominalRingToo) {
   const ObservationSet& set = p.set;  // camera indices are the same: both in the rig's order
   const CalibrateOptions options = CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal);
   const CalibrationResult result = Calibrate(set, nominal, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours =
-      EvaluateCalibration(set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal =
-      EvaluateCalibration(set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours = Accuracy(p, result.cameras, options.outlier_px);
+  const CalibrationAccuracy ideal = Accuracy(p, p.recording.true_cameras, options.outlier_px);
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
   EXPECT_LT(ours.whole_median, 1.5 * ideal.whole_median);
 }
@@ -123,12 +115,8 @@ TEST(Calibrate, FreeFocalLengthsFitTheDetectionsButNotTheShape) {
   config.Set("calibrate.refine_intrinsics=true");
   const CalibrateOptions options = CalibrateOptionsFromConfig(config, FlyRig().skeleton, start);
   const CalibrationResult result = Calibrate(p.set, start, FlyRig().skeleton, options);
-  const CalibrationAccuracy ours =
-      EvaluateCalibration(p.set, result.cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
-  const CalibrationAccuracy ideal =
-      EvaluateCalibration(p.set, p.recording.true_cameras, p.recording.true_cameras, FlyRig().skeleton,
-                          p.recording.keypoints, options.outlier_px);
+  const CalibrationAccuracy ours = Accuracy(p, result.cameras, options.outlier_px);
+  const CalibrationAccuracy ideal = Accuracy(p, p.recording.true_cameras, options.outlier_px);
   EXPECT_LT(ours.inlier_rmse_px, 1.05 * ideal.inlier_rmse_px);
   EXPECT_NE(result.cameras.cameras[1].intrinsics[0], start.cameras[1].intrinsics[0]);
   EXPECT_EQ(result.cameras.cameras[1].intrinsics[2], start.cameras[1].intrinsics[2]);  // principal point held
