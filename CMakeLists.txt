@@ -57,12 +57,12 @@ set(DF3D_SAMPLE_DIR "${CMAKE_SOURCE_DIR}/../shared/data/deepfly3d-sample"
 # tests/<module>/<name>_test.cc, registered with ctest through gtest discovery.
 include(GoogleTest)
 function(df3d_test module name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "LIBS;PROPERTIES" ${ARGN})
   set(target ${module}_${name}_test)
   add_executable(${target} ${CMAKE_SOURCE_DIR}/tests/${module}/${name}_test.cc)
   target_link_libraries(${target} PRIVATE df3d_warnings df3d_testing GTest::gtest_main ${ARG_LIBS})
   gtest_discover_tests(${target} TEST_PREFIX "${module}." DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "DF3D_SAMPLE_DIR=${DF3D_SAMPLE_DIR}")
+                       PROPERTIES ENVIRONMENT "DF3D_SAMPLE_DIR=${DF3D_SAMPLE_DIR}" ${ARG_PROPERTIES})
 endfunction()
 
 add_subdirectory(src)

@@ -29,3 +29,20 @@ df3d_test(calibrate costs LIBS df3d_geometry Ceres::ceres)
 target_include_directories(calibrate_costs_test PRIVATE ${CMAKE_SOURCE_DIR}/src/calibrate)
 df3d_test(calibrate calibrate LIBS df3d_calibrate df3d_synth nlohmann_json::nlohmann_json)
 df3d_test(correct correct LIBS df3d_correct df3d_synth)
+
+if(DF3D_WITH_TORCH)
+  # The Python reference networks, made once before the pose2d tests that read them.
+  set(DF3D_POSE2D_REFERENCE ${CMAKE_BINARY_DIR}/pose2d-reference)
+  add_test(NAME pose2d.reference
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/pose2d/make_reference.py ${DF3D_POSE2D_REFERENCE})
+  set_tests_properties(pose2d.reference PROPERTIES FIXTURES_SETUP pose2d_reference)
+  df3d_test(pose2d peaks LIBS df3d_pose2d)
+  df3d_test(pose2d detector LIBS df3d_pose2d fmt::fmt PROPERTIES FIXTURES_REQUIRED pose2d_reference)
+  df3d_test(pose2d pose2d LIBS df3d_pose2d fmt::fmt opencv_imgcodecs opencv_imgproc
+            PROPERTIES FIXTURES_REQUIRED pose2d_reference)
+  foreach(t pose2d_detector_test pose2d_pose2d_test)
+    target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/tests/pose2d)
+    target_compile_definitions(${t} PRIVATE DF3D_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                            DF3D_POSE2D_REFERENCE="${DF3D_POSE2D_REFERENCE}")
+  endforeach()
+endif()

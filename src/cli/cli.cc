@@ -36,10 +36,13 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
   app.add_option("--log-file", global.log_file, "Also write the log to this file");
   app.add_flag("-q,--quiet", global.quiet, "Only warnings and errors");
 
-  const std::vector<Command> commands = {
+  std::vector<Command> commands = {
       AddInfoCommand(app, global, out),      AddSynthCommand(app, global, out),
       AddCalibrateCommand(app, global, out), AddTriangulateCommand(app, global, out),
       AddCorrectCommand(app, global, out),   AddConfigCommand(app, global, out)};
+#ifdef DF3D_WITH_TORCH
+  commands.push_back(AddPose2dCommand(app, global, out));
+#endif
 
   try {
     app.parse(argc, argv);

@@ -37,6 +37,10 @@ Command AddSynthCommand(CLI::App& app, const GlobalOptions& global, std::ostream
 Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+
+// A model file as given, else the file of that name in df3d's models/ folder; InputError if neither.
+std::filesystem::path ResolveModel(const std::string& name);
 
 // How a stage's manifest names a file: relative to the experiment folder when inside it, else
 // absolute (the manifest's fingerprints are taken relative to the experiment).

@@ -208,7 +208,7 @@ Experiment DiscoverExperiment(const fs::path& root, const Rig& rig, const Discov
   } else {
     DiscoverVideos(e, rig, videos);
   }
-  if (e.width != rig.image_width || e.height != rig.image_height) {
+  if (options.require_rig_size && (e.width != rig.image_width || e.height != rig.image_height)) {
     ThrowInputError("{}: images are {}x{}, but rig '{}' expects {}x{} (its image_size)",
                     e.images_dir().string(), e.width, e.height, rig.name, rig.image_width, rig.image_height);
   }

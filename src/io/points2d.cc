@@ -72,4 +72,25 @@ void WritePoints2D(const std::filesystem::path& path, std::vector<Detection2D> d
   });
 }
 
+struct Points2DStreamWriter::Impl {
+  Impl(const std::filesystem::path& path, const Skeleton& s) : file(path), skeleton(s) {}
+  AtomicFile file;
+  const Skeleton& skeleton;
+};
+
+Points2DStreamWriter::Points2DStreamWriter(const std::filesystem::path& path, const Skeleton& skeleton)
+    : impl_(std::make_unique<Impl>(path, skeleton)) {
+  impl_->file.stream() << "frame,camera,joint,x,y,score\n";
+}
+
+Points2DStreamWriter::~Points2DStreamWriter() = default;
+
+void Points2DStreamWriter::Add(const Detection2D& d) {
+  impl_->file.stream() << d.frame << ',' << d.camera << ',' << impl_->skeleton.joint_name(d.joint) << ','
+                       << FormatDouble(d.x) << ',' << FormatDouble(d.y) << ',' << FormatDouble(d.score)
+                       << '\n';
+}
+
+void Points2DStreamWriter::Commit() { impl_->file.Commit(); }
+
 }  // namespace df3d

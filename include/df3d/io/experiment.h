@@ -42,6 +42,9 @@ struct DiscoverOptions {
   // Read the header of every image to check its size (cheap: no pixels are decoded); false
   // checks only the first image of each camera.
   bool check_every_image = true;
+  // The images must have the rig's image_size; false allows another (every camera's the same),
+  // for a stage that resizes them (pose2d).
+  bool require_rig_size = true;
 };
 
 // Throws InputError naming the folder, file, camera and frame when something is missing or

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "df3d/geometry/rig.h"
@@ -36,5 +37,20 @@ std::vector<Detection2D> ReadPoints2D(const std::filesystem::path& path, const S
 // Writes rows sorted by (frame, camera, joint), atomically.
 void WritePoints2D(const std::filesystem::path& path, std::vector<Detection2D> detections,
                    const Skeleton& skeleton);
+
+// Writes points2d.csv a row at a time, for outputs too long to hold (rows in the caller's order,
+// which should be (frame, camera, joint)). Nothing appears at `path` before Commit().
+class Points2DStreamWriter {
+ public:
+  Points2DStreamWriter(const std::filesystem::path& path, const Skeleton& skeleton);
+  ~Points2DStreamWriter();
+  void Add(const Detection2D& detection);
+  // Throws InputError naming the file if writing failed.
+  void Commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace df3d
