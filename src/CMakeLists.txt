@@ -62,9 +62,10 @@ target_link_libraries(df3d_synth
 # --- pose2d: the only module that sees libtorch ----------------------------------
 if(DF3D_WITH_TORCH)
   add_library(df3d_pose2d STATIC
-    pose2d/detector.cc pose2d/hourglass.cc pose2d/model_file.cc pose2d/peaks.cc pose2d/pose2d.cc
-    pose2d/torch_info.cc)
-  target_link_libraries(df3d_pose2d PUBLIC df3d_io PRIVATE df3d_warnings opencv_imgproc ${TORCH_LIBRARIES})
+    pose2d/detector.cc pose2d/evaluate.cc pose2d/hourglass.cc pose2d/model_file.cc pose2d/peaks.cc
+    pose2d/pose2d.cc pose2d/self_labels.cc pose2d/torch_info.cc pose2d/train.cc pose2d/training_data.cc)
+  target_link_libraries(df3d_pose2d PUBLIC df3d_io
+    PRIVATE df3d_warnings opencv_imgproc nlohmann_json::nlohmann_json ${TORCH_LIBRARIES})
   target_include_directories(df3d_pose2d SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 endif()
 
@@ -73,7 +74,7 @@ add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_comma
   cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)
 target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_correct df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
 if(DF3D_WITH_TORCH)
-  target_sources(df3d_cli PRIVATE cli/pose2d_command.cc)
+  target_sources(df3d_cli PRIVATE cli/pose2d_command.cc cli/train_command.cc)
   target_link_libraries(df3d_cli PRIVATE df3d_pose2d)
   target_compile_definitions(df3d_cli PRIVATE DF3D_WITH_TORCH=1)
 endif()

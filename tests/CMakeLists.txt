@@ -37,6 +37,7 @@ if(DF3D_WITH_TORCH)
            COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/pose2d/make_reference.py ${DF3D_POSE2D_REFERENCE})
   set_tests_properties(pose2d.reference PROPERTIES FIXTURES_SETUP pose2d_reference)
   df3d_test(pose2d peaks LIBS df3d_pose2d)
+  df3d_test(pose2d training_data LIBS df3d_pose2d opencv_imgproc)
   df3d_test(pose2d detector LIBS df3d_pose2d fmt::fmt PROPERTIES FIXTURES_REQUIRED pose2d_reference)
   df3d_test(pose2d pose2d LIBS df3d_pose2d fmt::fmt opencv_imgcodecs opencv_imgproc
             PROPERTIES FIXTURES_REQUIRED pose2d_reference)

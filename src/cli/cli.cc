@@ -42,6 +42,9 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
       AddCorrectCommand(app, global, out),   AddConfigCommand(app, global, out)};
 #ifdef DF3D_WITH_TORCH
   commands.push_back(AddPose2dCommand(app, global, out));
+  commands.push_back(AddTrainCommand(app, global, out));
+  commands.push_back(AddEval2dCommand(app, global, out));
+  commands.push_back(AddLabelsCommand(app, global, out));
 #endif
 
   try {

@@ -38,6 +38,9 @@ Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ost
 Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddTrainCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddEval2dCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddLabelsCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 
 // A model file as given, else the file of that name in df3d's models/ folder; InputError if neither.
 std::filesystem::path ResolveModel(const std::string& name);

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Reproduces models/synthetic-fly.pt: renders synthetic flies, trains the Stacked Hourglass on
+# them with `df3d train`, and scores it on held-out flies (other seeds) with `df3d eval2d`.
+#   tools/train_synthetic_model.sh WORK_DIR [build/release] [extra df3d train flags...]
+# WORK_DIR receives the rendered flies (~1 GB) and the training folder; the model is copied to
+# models/ only by hand, after reading the scores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=${1:?usage: tools/train_synthetic_model.sh WORK_DIR [build] [train flags...]}
+build=${2:-build/release}
+shift $(( $# >= 2 ? 2 : 1 ))
+df3d=$build/df3d
+mkdir -p "$work"
+
+synth() {  # name seed frames behaviour [genotype]
+  [ -d "$work/$1/images" ] && return
+  "$df3d" -q synth --out "$work/$1" --seed "$2" --frames "$3" --behaviour "$4" ${5:+--genotype "$5"} --force
+}
+# Training flies: one behaviour each; validation and test flies are other animals (seeds).
+synth train-forward 11 160 forward
+synth train-backward 12 160 backward
+synth train-groom 13 160 groom
+synth train-rest 14 160 rest
+synth train-trial 15 160 trial MDN
+synth val-forward 16 20 forward
+synth test-groom 21 30 groom
+synth test-forward 22 30 forward
+
+"$df3d" train --data "$work"/train-* --val "$work/val-forward" --out "$work/model" \
+  --stacks 2 --features 32 --inplanes 16 --batch 2 --lr 2.5e-4 --epoch-examples 2000 --epochs 60 \
+  --name "synthetic-fly" "$@"
+
+for t in test-groom test-forward; do
+  "$df3d" -q pose2d "$work/$t" --model "$work/model/model.pt"
+  "$df3d" eval2d "$work/$t" | head -2
+done
