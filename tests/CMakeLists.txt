@@ -41,6 +41,7 @@ if(DF3D_WITH_TORCH)
   df3d_test(pose2d detector LIBS df3d_pose2d fmt::fmt PROPERTIES FIXTURES_REQUIRED pose2d_reference)
   df3d_test(pose2d pose2d LIBS df3d_pose2d fmt::fmt opencv_imgcodecs opencv_imgproc
             PROPERTIES FIXTURES_REQUIRED pose2d_reference)
+  df3d_test(cli pose2d_cli LIBS df3d_cli nlohmann_json::nlohmann_json)
   foreach(t pose2d_detector_test pose2d_pose2d_test)
     target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/tests/pose2d)
     target_compile_definitions(${t} PRIVATE DF3D_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -36,6 +36,10 @@ std::vector<Detection2D> ReadLabels(const fs::path& path, const RigSetup& setup)
   Points2DReadOptions read;
   read.rig = &setup.rig;
   std::vector<Detection2D> labels = ReadPoints2D(path, setup.skeleton, read);
+  std::map<int, int> camera_index;
+  for (std::size_t c = 0; c < setup.rig.cameras.size(); ++c) camera_index[setup.rig.cameras[c].id] = c;
+  std::erase_if(labels,
+                [&](const Detection2D& d) { return !setup.visible(camera_index.at(d.camera), d.joint); });
   CsvReader csv(path);
   const int visible = csv.Column("visible");
   if (visible < 0) return labels;

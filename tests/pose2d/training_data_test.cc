@@ -89,7 +89,7 @@ TEST(TrainingData, VisibleColumnAndTheRigDecideWhatIsLabelled) {
                      "0,4,LF_femur_tibia,500,100,1,1\n"
                      "0,4,RF_femur_tibia,520,100,1,1\n");
   const std::vector<Detection2D> labels = ReadLabels(dir / "labels.csv", setup);
-  EXPECT_EQ(labels.size(), 5u) << "the invisible row is dropped";
+  EXPECT_EQ(labels.size(), 4u) << "the invisible row, and camera 4's R joint, are dropped";
   Experiment e;
   e.camera_ids = {0, 1, 2, 3, 4, 5, 6};
   e.num_frames = 1;
@@ -98,8 +98,7 @@ TEST(TrainingData, VisibleColumnAndTheRigDecideWhatIsLabelled) {
   TrainingSet set;
   AddExamples(set, e, labels, setup, 19);
   const int femur_tibia = setup.skeleton.JointIndex("RF_femur_tibia");
-  // Camera 0 as it is; camera 3 as it is (R) and flipped (L); camera 4 flipped only, and its R
-  // label is dropped: camera 4 does not see the right side.
+  // Camera 0 as it is; camera 3 as it is (R) and flipped (L); camera 4 flipped only.
   ASSERT_EQ(set.examples.size(), 4u);
   int flipped = 0;
   for (const TrainingExample& ex : set.examples) {

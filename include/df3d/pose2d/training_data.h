@@ -37,8 +37,9 @@ struct TrainingSet {
 std::filesystem::path FindLabels(const std::filesystem::path& experiment,
                                  const std::filesystem::path& labels = {});
 
-// Reads labels in points2d.csv's format; rows with a `visible` column of 0 are dropped. Throws
-// InputError naming the file and line.
+// Reads labels in points2d.csv's format. Dropped: rows with a `visible` column of 0, and joints
+// the rig says the camera does not see (the network is never asked for them). Throws InputError
+// naming the file and line.
 std::vector<Detection2D> ReadLabels(const std::filesystem::path& path, const RigSetup& setup);
 
 // Adds every (camera, side) pass of every labelled frame of `experiment` that the camera sees.
