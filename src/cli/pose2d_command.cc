@@ -22,6 +22,7 @@ struct Pose2dCommandOptions {
   std::string model;
   std::string device;
   std::string rig;
+  std::string out;  // empty: the experiment's df3d/pose2d, recorded in its manifest
   int threads = -1;
   int batch = 0;
   bool heatmaps = false;
@@ -36,6 +37,7 @@ int RunPose2dCommand(const Pose2dCommandOptions& options, const GlobalOptions& g
   if (options.heatmaps) config.Set("pose2d.heatmaps=true");
   Pose2dConfig pose = Pose2dConfigFromConfig(config);
   pose.options.progress.line_interval_s = config.Double("progress.line_interval_s");
+  pose.options.output_dir = options.out;
   const fs::path model = ResolveModel(pose.model.string());
 
   const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
@@ -51,15 +53,16 @@ int RunPose2dCommand(const Pose2dCommandOptions& options, const GlobalOptions& g
                detector.flops_per_image() * 1e-9);
   const Pose2dStats stats = RunPose2d(experiment, setup, detector, pose.options);
   for (const std::string& w : stats.warnings) spdlog::warn("{}", w);
-  config.Write(experiment.output_dir() / "config.toml");
-
   const double rate = stats.images / std::max(stats.network_seconds, 1e-9);
-  out << fmt::format(
-      "{} frames x {} cameras: {} network images, {:.2f} images/s ({:.1f} GFLOP/s), {:.1f} s\n", stats.frames,
-      stats.cameras, stats.images, rate, rate * detector.flops_per_image() * 1e-9, stats.seconds);
-  out << "wrote " << (experiment.output_dir() / "pose2d").string() << "/{candidates.npy, points2d.csv"
-      << (pose.options.heatmaps ? ", heatmaps.npy" : "") << "}\n";
+  out << fmt::format("{} frames x {} cameras: {} network images, {:.2f} images/s ({:.1f} GFLOP/s), {:.1f} s\n",
+                     stats.frames, stats.cameras, stats.images, rate, rate * detector.flops_per_image() * 1e-9,
+                     stats.seconds);
+  const fs::path dir = options.out.empty() ? experiment.output_dir() / "pose2d" : fs::path(options.out);
+  out << "wrote " << dir.string() << "/{candidates.npy, points2d.csv" << (pose.options.heatmaps ? ", heatmaps.npy" : "")
+      << "}\n";
+  if (!options.out.empty()) return kExitOk;  // standalone: the experiment is not touched
 
+  config.Write(experiment.output_dir() / "config.toml");
   std::vector<std::string> outputs = {"df3d/pose2d/candidates.npy", "df3d/pose2d/points2d.csv"};
   if (pose.options.heatmaps) outputs.push_back("df3d/pose2d/heatmaps.npy");
   RecordStage(experiment.root, "pose2d", {"images", ExperimentPath(model, experiment.root)},
@@ -96,6 +99,8 @@ Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option("--threads", options->threads, "CPU threads (0: every core; default: pose2d.threads)");
   command->add_option("--batch", options->batch, "Images per forward pass (default: pose2d.batch)");
   command->add_flag("--heatmaps", options->heatmaps, "Also write heatmaps.npy (uint8)");
+  command->add_option("--out", options->out,
+                      "Write here instead of the experiment's df3d/pose2d (a read-only experiment; no manifest entry)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   return {command, [options, &global, &out] { return RunPose2dCommand(*options, global, out); }};
 }

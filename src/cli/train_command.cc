@@ -62,7 +62,7 @@ int RunTrain(TrainCommandOptions options, const GlobalOptions& global, std::ostr
                        r.val_loss, r.val_pck, r.val_rmse_px, r.learning_rate, r.seconds, r.best ? "  *" : "");
     out.flush();
   });
-  out << "wrote " << (fs::path(options.out) / "model.pt").string() << " (best validation loss)\n";
+  out << "wrote " << (fs::path(options.out) / "model.pt").string() << " (best validation PCK)\n";
   return kExitOk;
 }
 

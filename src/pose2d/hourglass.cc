@@ -48,7 +48,8 @@ BottleneckImpl::BottleneckImpl(int inplanes, int planes) {
 torch::Tensor BottleneckImpl::forward(torch::Tensor x) {
   torch::Tensor out;
   if (folded_) {
-    out = conv1_(torch::relu(torch::addcmul(shift1_, x, scale1_)));
+    // x first, so that the result keeps x's memory layout (channels-last).
+    out = conv1_(torch::relu_(x.mul(scale1_).add_(shift1_)));
     out = conv2_(torch::relu_(out));
     out = conv3_(torch::relu_(out));
   } else {

@@ -67,9 +67,6 @@ class HourglassNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(HourglassNet);
 
-// Every parameter and buffer by its pytorch-pose name.
-using StateDict = std::vector<std::pair<std::string, torch::Tensor>>;
-
 // Reads a model file written by tools/convert_checkpoint.py or `df3d train`. Throws InputError
 // naming the file if it is not one, or if a tensor is missing, unexpected or of the wrong shape.
 HourglassNet LoadModel(const std::filesystem::path& path, ModelInfo* info);

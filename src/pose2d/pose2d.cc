@@ -142,8 +142,9 @@ Pose2dStats RunPose2d(const Experiment& e, const RigSetup& setup, Detector& dete
                     e.images_dir().string(), e.width, e.height, rig_w, rig_h));
   }
 
-  fs::create_directories(e.output_dir());
-  AtomicDirectory out(e.output_dir() / "pose2d");
+  const fs::path target = options.output_dir.empty() ? e.output_dir() / "pose2d" : options.output_dir;
+  fs::create_directories(target.parent_path());
+  AtomicDirectory out(target);
   const fs::path dir = out.temporary_path();
   const std::size_t per_frame = static_cast<std::size_t>(joints) * k * 3;
   NpyStream candidates(dir / "candidates.npy", "<f4",

@@ -140,7 +140,10 @@ std::vector<EpochReport> TrainNetwork(const TrainingSet& train, const TrainingSe
 
   ModelInfo info;
   pose2d::HourglassNet net{nullptr};
-  nlohmann::json state = {{"epoch", 0}, {"best_loss", 1e300}, {"lr", options.learning_rate}, {"stale", 0}};
+  // best_loss drives the learning rate, best_pck which epoch is model.pt (as pytorch-pose keeps
+  // its most accurate checkpoint).
+  nlohmann::json state = {
+      {"epoch", 0}, {"best_loss", 1e300}, {"best_pck", -1.0}, {"lr", options.learning_rate}, {"stale", 0}};
   if (options.resume) {
     if (!fs::exists(last) || !fs::exists(state_file)) {
       ThrowInputError("{}: nothing to resume (no last.pt and train_state.json)", out.string());
@@ -202,11 +205,16 @@ std::vector<EpochReport> TrainNetwork(const TrainingSet& train, const TrainingSe
     r.val_pck = v.pck;
     r.val_rmse_px = v.rmse;
     r.learning_rate = state["lr"].get<double>();
-    r.best = r.val_loss < state["best_loss"].get<double>();
+    // Without validation examples the training loss stands in, and the last epoch is the best.
+    const double pck = validation.examples.empty() ? 1.0 : r.val_pck;
+    r.best = pck >= state.value("best_pck", -1.0);
     if (r.best) {
+      state["best_pck"] = pck;
+      pose2d::SaveModel(out / "model.pt", net, info);
+    }
+    if (r.val_loss < state["best_loss"].get<double>()) {
       state["best_loss"] = r.val_loss;
       state["stale"] = 0;
-      pose2d::SaveModel(out / "model.pt", net, info);
     } else if (state["stale"] = state["stale"].get<int>() + 1;
                state["stale"].get<int>() >= options.patience) {
       state["lr"] = state["lr"].get<double>() * 0.1;

@@ -100,9 +100,9 @@ TEST(Pose2dCli, TrainsResumesDetectsAndScores) {
 TEST(Pose2dCli, BadInputExitsWithTwoAndNamesTheProblem) {
   testing::TempDir dir;
   const fs::path exp = Synth(dir, "exp", 1, 3);
-  Result r = RunDf3d({"-q", "pose2d", exp.string()});
+  Result r = RunDf3d({"-q", "pose2d", exp.string(), "--model", "nope.pt"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_TRUE(Contains(r.err, "no model")) << r.err;
+  EXPECT_TRUE(Contains(r.err, "nope.pt: no such model file")) << r.err;
   testing::WriteFile(dir / "bad.pt", "not a model");
   r = RunDf3d({"-q", "pose2d", exp.string(), "--model", (dir / "bad.pt").string()});
   EXPECT_EQ(r.code, 2);

@@ -4,8 +4,8 @@
 // supervision), RMSprop, the learning rate x0.1 after `patience` epochs without a better
 // validation loss, batch 8, augmentation with gamma brightness, zoom and rotation. Validation
 // experiments are other animals than the training ones (split by folder). Every epoch writes
-// OUT/last.pt and OUT/optimizer.pt (resumable), OUT/model.pt when validation improved, and a
-// row of OUT/training.csv.
+// OUT/last.pt and OUT/optimizer.pt (resumable), OUT/model.pt when the validation PCK is the best
+// so far (as pytorch-pose keeps its most accurate checkpoint), and a row of OUT/training.csv.
 #pragma once
 
 #include <filesystem>
@@ -42,7 +42,7 @@ struct EpochReport {
   double val_rmse_px = 0;
   double learning_rate = 0;
   double seconds = 0;
-  bool best = false;
+  bool best = false;  // the best validation PCK so far: written to model.pt
 };
 
 // Trains into `out` (created). `report` is called after every epoch. Throws InputError for
