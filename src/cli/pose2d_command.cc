@@ -54,12 +54,12 @@ int RunPose2dCommand(const Pose2dCommandOptions& options, const GlobalOptions& g
   const Pose2dStats stats = RunPose2d(experiment, setup, detector, pose.options);
   for (const std::string& w : stats.warnings) spdlog::warn("{}", w);
   const double rate = stats.images / std::max(stats.network_seconds, 1e-9);
-  out << fmt::format("{} frames x {} cameras: {} network images, {:.2f} images/s ({:.1f} GFLOP/s), {:.1f} s\n",
-                     stats.frames, stats.cameras, stats.images, rate, rate * detector.flops_per_image() * 1e-9,
-                     stats.seconds);
+  out << fmt::format(
+      "{} frames x {} cameras: {} network images, {:.2f} images/s ({:.1f} GFLOP/s), {:.1f} s\n", stats.frames,
+      stats.cameras, stats.images, rate, rate * detector.flops_per_image() * 1e-9, stats.seconds);
   const fs::path dir = options.out.empty() ? experiment.output_dir() / "pose2d" : fs::path(options.out);
-  out << "wrote " << dir.string() << "/{candidates.npy, points2d.csv" << (pose.options.heatmaps ? ", heatmaps.npy" : "")
-      << "}\n";
+  out << "wrote " << dir.string() << "/{candidates.npy, points2d.csv"
+      << (pose.options.heatmaps ? ", heatmaps.npy" : "") << "}\n";
   if (!options.out.empty()) return kExitOk;  // standalone: the experiment is not touched
 
   config.Write(experiment.output_dir() / "config.toml");
@@ -99,8 +99,9 @@ Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option("--threads", options->threads, "CPU threads (0: every core; default: pose2d.threads)");
   command->add_option("--batch", options->batch, "Images per forward pass (default: pose2d.batch)");
   command->add_flag("--heatmaps", options->heatmaps, "Also write heatmaps.npy (uint8)");
-  command->add_option("--out", options->out,
-                      "Write here instead of the experiment's df3d/pose2d (a read-only experiment; no manifest entry)");
+  command->add_option(
+      "--out", options->out,
+      "Write here instead of the experiment's df3d/pose2d (a read-only experiment; no manifest entry)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   return {command, [options, &global, &out] { return RunPose2dCommand(*options, global, out); }};
 }

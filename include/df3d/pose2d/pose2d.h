@@ -25,9 +25,9 @@
 namespace df3d {
 
 struct Pose2dOptions {
-  int batch = 1;          // images per forward pass (1 is the fastest on CPUs here; see bench/)
-  PeakOptions peaks;      // K and what counts as a peak
-  bool heatmaps = false;  // also write heatmaps.npy (large: 8 KB per camera, frame and joint)
+  int batch = 1;                     // images per forward pass (1 is the fastest on CPUs here; see bench/)
+  PeakOptions peaks;                 // K and what counts as a peak
+  bool heatmaps = false;             // also write heatmaps.npy (large: 8 KB per camera, frame and joint)
   std::filesystem::path output_dir;  // where to write; empty: the experiment's df3d/pose2d
   ProgressOptions progress;
 };
@@ -53,8 +53,8 @@ struct Pose2dStats {
 std::vector<bool> CameraPasses(const RigSetup& setup, int camera_index, int network_joints);
 
 // Runs the stage and writes `experiment`/df3d/pose2d/ or options.output_dir (replacing an
-// earlier one only once everything is written). Throws InputError naming the file, camera and frame of an image that
-// cannot be read; nothing is changed then.
+// earlier one only once everything is written). Throws InputError naming the file, camera and frame of an
+// image that cannot be read; nothing is changed then.
 Pose2dStats RunPose2d(const Experiment& experiment, const RigSetup& setup, Detector& detector,
                       const Pose2dOptions& options);
 
