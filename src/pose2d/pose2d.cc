@@ -81,14 +81,14 @@ void WriteArgmax(const fs::path& candidates, const fs::path& out, const Experime
   writer.Commit();
 }
 
-cv::Mat Prepare(const cv::Mat& grey, const ModelInfo& info, bool flipped) {
+}  // namespace
+
+cv::Mat NetworkInput(const cv::Mat& grey, const ModelInfo& info, bool flipped) {
   cv::Mat resized;
   cv::resize(grey, resized, cv::Size(info.input_width, info.input_height), 0, 0, cv::INTER_AREA);
   if (flipped) cv::flip(resized, resized, 1);
   return resized;
 }
-
-}  // namespace
 
 Pose2dConfig Pose2dConfigFromConfig(const Config& config) {
   Pose2dConfig c;
@@ -181,7 +181,7 @@ Pose2dStats RunPose2d(const Experiment& e, const RigSetup& setup, Detector& dete
         const cv::Mat grey = reader.Read(c, e.first_frame + f);
         for (const bool flipped : passes[c]) {
           items.push_back({f, flipped});
-          inputs.push_back(Prepare(grey, info, flipped));
+          inputs.push_back(NetworkInput(grey, info, flipped));
         }
       }
       const auto net_start = Clock::now();

@@ -9,6 +9,7 @@
 
 #include "df3d/io/csv.h"
 #include "df3d/pose2d/peaks.h"
+#include "df3d/pose2d/pose2d.h"
 #include "df3d/util/error.h"
 
 namespace df3d {
@@ -100,8 +101,7 @@ PreparedExample PrepareExample(const cv::Mat& grey, const TrainingExample& examp
                                const AugmentOptions& augment, std::mt19937* rng) {
   const int in_w = info.input_width, in_h = info.input_height, map_w = in_w / 4, map_h = in_h / 4;
   PreparedExample out;
-  cv::resize(grey, out.input, cv::Size(in_w, in_h), 0, 0, cv::INTER_AREA);
-  if (example.flipped) cv::flip(out.input, out.input, 1);
+  out.input = NetworkInput(grey, info, example.flipped);
   // Label (image pixels) -> input pixels, then the augmentation's rotation and zoom about the centre.
   cv::Matx23d warp(1, 0, 0, 0, 1, 0);
   const bool augmenting = augment.enabled && rng != nullptr;

@@ -49,6 +49,10 @@ struct Pose2dStats {
   std::vector<std::string> warnings;
 };
 
+// A grey frame as the network sees it: resized to the model's input (area interpolation), flipped
+// for the other side. Training starts from the very same image (PrepareExample).
+cv::Mat NetworkInput(const cv::Mat& grey, const ModelInfo& info, bool flipped);
+
 // The sides (passes) of camera `camera_index`: false = as it is, true = flipped.
 std::vector<bool> CameraPasses(const RigSetup& setup, int camera_index, int network_joints);
 
