@@ -69,6 +69,15 @@ if(DF3D_WITH_TORCH)
   target_include_directories(df3d_pose2d SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 endif()
 
+# --- embed: joint angles, wavelets, t-SNE, density, watershed (behaviour maps) ---
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
+add_library(df3d_embed STATIC
+  embed/affinities.cc embed/density.cc embed/fftw_planner.cc embed/grid_convolution.cc embed/kernel_sums.cc
+  embed/tsne.cc embed/watershed.cc)
+target_include_directories(df3d_embed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/embed)
+target_link_libraries(df3d_embed PUBLIC df3d_io PRIVATE df3d_warnings PkgConfig::FFTW3)
+
 # --- cli: one function per subcommand; main.cc only dispatches ------------------
 add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/correct_command.cc
   cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)

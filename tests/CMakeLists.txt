@@ -30,6 +30,11 @@ target_include_directories(calibrate_costs_test PRIVATE ${CMAKE_SOURCE_DIR}/src/
 df3d_test(calibrate calibrate LIBS df3d_calibrate df3d_synth nlohmann_json::nlohmann_json)
 df3d_test(correct correct LIBS df3d_correct df3d_synth)
 
+df3d_test(embed tsne LIBS df3d_embed)
+target_include_directories(embed_tsne_test PRIVATE ${CMAKE_SOURCE_DIR}/src/embed)
+df3d_test(embed watershed LIBS df3d_embed)
+target_compile_definitions(embed_watershed_test PRIVATE DF3D_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
 if(DF3D_WITH_TORCH)
   # The Python reference networks, made once before the pose2d tests that read them.
   set(DF3D_POSE2D_REFERENCE ${CMAKE_BINARY_DIR}/pose2d-reference)

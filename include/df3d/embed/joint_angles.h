@@ -1,0 +1,44 @@
+// The 34 joint angles of `df3d angles`, from the 38 keypoints of a fly's 3D pose.
+//
+// A body frame is fixed once per recording (the thorax of a tethered fly does not move): origin
+// at the mean of the six body_coxa points, x forward (hind towards front body_coxa pairs), z up
+// (from the tarsus tips towards the thorax, orthogonal to x), y towards the right side. The
+// "ground plane" is the body frame's x-y plane. Per leg (RF RM RH LF LM LH), in degrees:
+//   {leg}_ThC_yaw      coxa direction in the ground plane, from lateral towards the head (+)
+//   {leg}_ThC_pitch    coxa elevation above the ground plane (negative: pointing down)
+//   {leg}_CTr_flexion  interior angle between coxa and femur (180 = straight)
+//   {leg}_FTi_flexion  interior angle between femur and tibia
+//   {leg}_TiTa_flexion interior angle between tibia and tarsus
+// then head_roll (the antenna-antenna line against the ground plane, right side down +),
+// head_pitch (elevation of the antennae's midpoint seen from the front body_coxa pair's
+// midpoint), abdomen_pitch (elevation of the abdomen's axis: the stripes' midline from stripe_1
+// to stripe_3, tip up +), abdomen_yaw (that axis's heading in the ground plane, towards the right +).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "df3d/embed/one_euro.h"
+#include "df3d/geometry/skeleton.h"
+#include "df3d/io/angles.h"
+#include "df3d/io/points3d.h"
+
+namespace df3d {
+
+struct JointAngleOptions {
+  int max_gap = 10;         // frames: shorter gaps in a joint's trace are interpolated, longer masked
+  bool filter = true;       // 1-euro filter on the 3D traces before the angles
+  OneEuroOptions one_euro;  // its parameters
+};
+
+// The 34 names, in the order above.
+std::vector<std::string> JointAngleNames();
+
+// Angles of every frame of `points` (which must hold every joint the angles need: an InputError
+// names the first one missing from `skeleton`). `fps` is the recording's frame rate. An angle is
+// NaN at a frame where one of its points is unknown after gap filling. Throws InputError when
+// the body frame cannot be fixed (no frame with all six body_coxa points).
+Angles ComputeJointAngles(const Points3D& points, const Skeleton& skeleton, double fps,
+                          const JointAngleOptions& options = {});
+
+}  // namespace df3d

@@ -1,0 +1,158 @@
+#include "df3d/embed/tsne.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "df3d/util/error.h"
+#include "df3d/util/parallel.h"
+#include "kernel_sums.h"
+
+namespace df3d {
+namespace {
+
+// The points of [0, n) in `threads` contiguous chunks.
+void ParallelRange(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& work) {
+  const std::size_t chunks = std::min<std::size_t>(n, static_cast<std::size_t>(ResolveThreads(threads)) * 4);
+  if (chunks == 0) return;
+  ParallelFor(chunks, threads, [&](std::size_t c) { work(c * n / chunks, (c + 1) * n / chunks); });
+}
+
+InterpolationOptions Interpolation(const TsneOptions& options) {
+  InterpolationOptions o;
+  o.box_width = options.box_width;
+  o.min_boxes = options.min_boxes;
+  o.nodes = options.nodes;
+  return o;
+}
+
+// The gradient of KL(exaggeration * P || Q) with respect to the embedding, and Q's normaliser Z.
+double Gradient(const SparseAffinities& p, const Embedding& y, double exaggeration,
+                const TsneOptions& options, GridConvolutionCache& cache, Embedding& gradient) {
+  const KernelSums sums(y, Interpolation(options), options.threads, &cache);
+  const Sums4 s = sums.AtSources();
+  const Eigen::Vector2d centre = sums.centre();
+  const std::size_t n = static_cast<std::size_t>(p.n);
+  // Z = sum over i != j of K(y_i, y_j); (1 + |a - b|^2) K2 = K turns the K2 sums into K sums.
+  double z = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
+    z += (1.0 + u * u + v * v) * s(i, 0) - 2.0 * (u * s(i, 1) + v * s(i, 2)) + s(i, 3);
+  }
+  z = std::max(z - static_cast<double>(n), 1e-300);
+  ParallelRange(n, options.threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      double ax = 0.0, ay = 0.0;
+      for (std::int64_t e = p.row_start[i]; e < p.row_start[i + 1]; ++e) {
+        const int j = p.col[e];
+        const double dx = y(i, 0) - y(j, 0), dy = y(i, 1) - y(j, 1);
+        const double w = p.value[e] / (1.0 + dx * dx + dy * dy);
+        ax += w * dx;
+        ay += w * dy;
+      }
+      const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
+      const double rx = (u * s(i, 0) - s(i, 1)) / z, ry = (v * s(i, 0) - s(i, 2)) / z;
+      gradient(i, 0) = 4.0 * (exaggeration * ax - rx);
+      gradient(i, 1) = 4.0 * (exaggeration * ay - ry);
+    }
+  });
+  return z;
+}
+
+double KlWithNormaliser(const SparseAffinities& p, const Embedding& y, double z) {
+  double kl = 0.0;
+  for (int i = 0; i < p.n; ++i) {
+    for (std::int64_t e = p.row_start[i]; e < p.row_start[i + 1]; ++e) {
+      const int j = p.col[e];
+      if (p.value[e] <= 0.0) continue;
+      const double d2 = (y.row(i) - y.row(j)).squaredNorm();
+      const double q = 1.0 / ((1.0 + d2) * z);
+      kl += p.value[e] * std::log(p.value[e] / std::max(q, 1e-300));
+    }
+  }
+  return kl;
+}
+
+// sklearn's gradient descent: momentum, and per-parameter gains that grow while the gradient
+// keeps its sign relative to the last update and shrink when it flips.
+struct Descent {
+  Embedding update, gains;
+  explicit Descent(Eigen::Index n) : update(Embedding::Zero(n, 2)), gains(Embedding::Ones(n, 2)) {}
+  void Step(Embedding& y, const Embedding& gradient, double momentum, double learning_rate, double min_gain) {
+    for (Eigen::Index i = 0; i < y.rows(); ++i) {
+      for (int d = 0; d < 2; ++d) {
+        double& g = gains(i, d);
+        g = update(i, d) * gradient(i, d) < 0.0 ? g + 0.2 : g * 0.8;
+        g = std::max(g, min_gain);
+        update(i, d) = momentum * update(i, d) - learning_rate * g * gradient(i, d);
+        y(i, d) += update(i, d);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const Embedding& initial,
+                  TsneReport* report, const std::function<void(int)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (p.n < 2) ThrowInputError("t-SNE needs at least 2 points, got {}", p.n);
+  DF3D_CHECK(static_cast<int>(p.row_start.size()) == p.n + 1);
+  const double learning_rate = options.learning_rate > 0.0
+                                   ? options.learning_rate
+                                   : std::max(p.n / options.early_exaggeration / 4.0, 50.0);
+  Embedding y(p.n, 2);
+  if (initial.rows() == p.n) {
+    y = initial;
+  } else {
+    std::mt19937_64 random(options.seed);
+    std::normal_distribution<double> normal(0.0, 1e-4);
+    for (Eigen::Index i = 0; i < y.size(); ++i) y.data()[i] = normal(random);
+  }
+  Embedding gradient(p.n, 2);
+  GridConvolutionCache cache;
+  // Two phases as in sklearn, each starting with fresh momentum and gains.
+  double z = 1.0;
+  int iteration = 0;
+  for (const bool exaggerated : {true, false}) {
+    const int end =
+        exaggerated ? std::min(options.exaggeration_iterations, options.iterations) : options.iterations;
+    Descent descent(p.n);
+    for (; iteration < end; ++iteration) {
+      const double exaggeration = exaggerated ? options.early_exaggeration : 1.0;
+      z = Gradient(p, y, exaggeration, options, cache, gradient);
+      descent.Step(y, gradient, exaggerated ? options.momentum : options.final_momentum, learning_rate,
+                   options.min_gain);
+      if (progress && (iteration + 1) % 50 == 0) progress(iteration + 1);
+    }
+  }
+  if (report) {
+    // The normaliser of the final embedding, not of the one before the last step.
+    z = Gradient(p, y, 1.0, options, cache, gradient);
+    report->kl_divergence = KlWithNormaliser(p, y, z);
+    report->iterations = iteration;
+    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return y;
+}
+
+double ExactKlDivergence(const SparseAffinities& p, const Embedding& y, int threads) {
+  const std::size_t n = static_cast<std::size_t>(p.n);
+  std::vector<double> partial(n, 0.0);
+  ParallelRange(n, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      double acc = 0.0;
+      for (std::size_t j = 0; j < n; ++j) {
+        if (j == i) continue;
+        acc += 1.0 / (1.0 + (y.row(i) - y.row(j)).squaredNorm());
+      }
+      partial[i] = acc;
+    }
+  });
+  double z = 0.0;
+  for (const double v : partial) z += v;
+  return KlWithNormaliser(p, y, z);
+}
+
+}  // namespace df3d

@@ -1,0 +1,199 @@
+// t-SNE on KL affinities: the interpolated kernel sums against direct sums, the perplexity
+// calibration, and embeddings that keep clusters apart with a KL close to the exact one.
+#include "df3d/embed/tsne.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "df3d/embed/affinities.h"
+#include "df3d/util/error.h"
+#include "kernel_sums.h"
+
+namespace df3d {
+namespace {
+
+// `clusters` groups of spectra of `dims` values, each group a noisy copy of its own random
+// distribution; row i belongs to cluster i % clusters.
+Spectra ClusteredSpectra(int n, int dims, int clusters, double noise, std::uint64_t seed) {
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::vector<Eigen::VectorXd> centres(clusters);
+  for (auto& c : centres) {
+    c = Eigen::VectorXd::NullaryExpr(dims, [&] { return std::pow(uniform(random), 4.0); });
+  }
+  Spectra s(n, dims);
+  for (int i = 0; i < n; ++i) {
+    for (int d = 0; d < dims; ++d) {
+      s(i, d) = static_cast<float>(centres[i % clusters](d) * (1.0 + noise * (uniform(random) - 0.5)) + 1e-3);
+    }
+  }
+  NormaliseRows(s);
+  return s;
+}
+
+// Relative errors of the interpolated sums against direct ones, over every 7th point of a
+// Gaussian cloud of `sd` units (the grid's boxes are 1 unit or smaller).
+struct SumErrors {
+  double s0_median, s0_max, force_rms, z;
+};
+SumErrors InterpolationErrors(double sd) {
+  std::mt19937_64 random(3);
+  std::normal_distribution<double> normal(0.0, sd);
+  Points2 y(3000, 2);
+  for (Eigen::Index i = 0; i < y.size(); ++i) y.data()[i] = normal(random);
+  const KernelSums sums(y, {}, 2);
+  const Sums4 s = sums.AtSources();
+  const Eigen::Vector2d c = sums.centre();
+  std::vector<double> s0;
+  double force_error = 0, force_norm = 0, z = 0, z_direct = 0;
+  for (int i = 0; i < 3000; i += 7) {
+    Eigen::Vector4d direct = Eigen::Vector4d::Zero();
+    for (int j = 0; j < 3000; ++j) {
+      const Eigen::Vector2d b = y.row(j).transpose() - c;
+      const double k = 1.0 / (1.0 + (y.row(i) - y.row(j)).squaredNorm());
+      direct += k * k * Eigen::Vector4d(1.0, b.x(), b.y(), b.squaredNorm());
+      if (j != i) z_direct += k;
+    }
+    s0.push_back(std::abs(s(i, 0) - direct(0)) / direct(0));
+    const Eigen::Vector2d u = y.row(i).transpose() - c;
+    const Eigen::Vector2d force = u * s(i, 0) - s.row(i).segment<2>(1).transpose();
+    force_error += (force - (u * direct(0) - direct.segment<2>(1))).squaredNorm();
+    force_norm += (u * direct(0) - direct.segment<2>(1)).squaredNorm();
+    z += (1 + u.squaredNorm()) * s(i, 0) - 2 * u.dot(s.row(i).segment<2>(1).transpose()) + s(i, 3) - 1.0;
+  }
+  std::sort(s0.begin(), s0.end());
+  return {s0[s0.size() / 2], s0.back(), std::sqrt(force_error / force_norm),
+          std::abs(z - z_direct) / z_direct};
+}
+
+TEST(KernelSums, InterpolationMatchesDirectSums) {
+  // A compact cloud (boxes of 0.4 units): close to exact.
+  const SumErrors compact = InterpolationErrors(3.0);
+  EXPECT_LT(compact.s0_max, 0.01);
+  EXPECT_LT(compact.force_rms, 0.002);
+  EXPECT_LT(compact.z, 1e-4);
+  // A spread one (boxes of 1 unit, FIt-SNE's accuracy): isolated points' own kernel is the worst.
+  const SumErrors spread = InterpolationErrors(15.0);
+  EXPECT_LT(spread.s0_median, 0.03);
+  EXPECT_LT(spread.force_rms, 0.06);
+  EXPECT_LT(spread.z, 0.01);
+}
+
+TEST(KernelSums, OffGridQueriesAreSummedDirectly) {
+  Points2 y(3, 2);
+  y << 0.0, 0.0, 1.0, 0.0, 0.0, 2.0;
+  const KernelSums sums(y, {}, 1);
+  EXPECT_FALSE(sums.Inside(40.0, -7.0));
+  const Eigen::Vector4d at = sums.At(40.0, -7.0);
+  double s0 = 0.0;
+  for (int j = 0; j < 3; ++j)
+    s0 += std::pow(1.0 + (Eigen::Vector2d(40.0, -7.0) - y.row(j).transpose()).squaredNorm(), -2.0);
+  EXPECT_NEAR(at(0), s0, 1e-12 * s0);
+}
+
+TEST(KlNeighbours, MatchesDirectDivergencesInBits) {
+  const Spectra s = ClusteredSpectra(300, 40, 3, 0.5, 5);
+  NeighbourOptions options;
+  options.k = 10;
+  options.exclude_self = true;
+  const Neighbours nn = KlNeighbours(s, s, options);
+  ASSERT_EQ(nn.index.rows(), 300);
+  ASSERT_EQ(nn.index.cols(), 10);
+  for (int i = 0; i < 300; i += 29) {
+    std::vector<std::pair<double, int>> all;
+    for (int j = 0; j < 300; ++j) {
+      if (j == i) continue;
+      double kl = 0.0;
+      for (int d = 0; d < 40; ++d) kl += s(i, d) * std::log2(double{s(i, d)} / double{s(j, d)});
+      all.emplace_back(kl, j);
+    }
+    std::sort(all.begin(), all.end());
+    for (int n = 0; n < 10; ++n) {
+      EXPECT_NEAR(nn.distance(i, n), all[n].first, 1e-4 + 1e-4 * all[n].first);
+      EXPECT_NE(nn.index(i, n), i);
+    }
+    EXPECT_EQ(nn.index(i, 0), all[0].second);
+  }
+}
+
+TEST(Affinities, PerplexityIsReachedAndJointIsSymmetric) {
+  const Spectra s = ClusteredSpectra(400, 30, 4, 0.8, 7);
+  NeighbourOptions options;
+  options.k = 45;
+  options.exclude_self = true;
+  const Neighbours nn = KlNeighbours(s, s, options);
+  const auto conditional = ConditionalAffinities(nn, 15.0);
+  for (Eigen::Index i = 0; i < conditional.rows(); ++i) {
+    const Eigen::ArrayXd p = conditional.row(i).transpose().array();
+    EXPECT_NEAR(p.sum(), 1.0, 1e-9);
+    const double entropy = -(p * (p.max(1e-300)).log()).sum();
+    EXPECT_NEAR(std::exp(entropy), 15.0, 1e-2) << "row " << i;
+  }
+  const SparseAffinities p = JointAffinities(nn, conditional);
+  double total = 0.0;
+  for (int i = 0; i < p.n; ++i) {
+    for (std::int64_t e = p.row_start[i]; e < p.row_start[i + 1]; ++e) {
+      total += p.value[e];
+      const int j = p.col[e];
+      const auto begin = p.col.begin() + p.row_start[j], end = p.col.begin() + p.row_start[j + 1];
+      const auto it = std::lower_bound(begin, end, i);
+      ASSERT_TRUE(it != end && *it == i);
+      EXPECT_DOUBLE_EQ(p.value[it - p.col.begin()], p.value[e]);
+    }
+  }
+  EXPECT_NEAR(total, 1.0, 1e-9);
+  EXPECT_THROW(ConditionalAffinities(nn, 0.0), InputError);
+}
+
+TEST(Tsne, SeparatesClustersWithKlCloseToExact) {
+  const int n = 1500, clusters = 5;
+  const Spectra s = ClusteredSpectra(n, 60, clusters, 0.6, 11);
+  NeighbourOptions options;
+  options.k = 90;
+  options.exclude_self = true;
+  const Neighbours nn = KlNeighbours(s, s, options);
+  const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 30.0));
+  TsneOptions tsne;
+  tsne.iterations = 500;
+  TsneReport report;
+  const Embedding y = RunTsne(p, tsne, {}, &report);
+  ASSERT_TRUE(y.allFinite());
+  EXPECT_EQ(report.iterations, 500);
+  // Each point's 10 nearest neighbours in the embedding belong to its own cluster.
+  int same = 0, total = 0;
+  for (int i = 0; i < n; i += 7) {
+    std::vector<std::pair<double, int>> d;
+    for (int j = 0; j < n; ++j) {
+      if (j != i) d.emplace_back((y.row(i) - y.row(j)).squaredNorm(), j);
+    }
+    std::partial_sort(d.begin(), d.begin() + 10, d.end());
+    for (int m = 0; m < 10; ++m, ++total) same += d[m].second % clusters == i % clusters;
+  }
+  EXPECT_GT(static_cast<double>(same) / total, 0.98);
+  const double exact = ExactKlDivergence(p, y);
+  EXPECT_NEAR(report.kl_divergence, exact, 0.01 * exact);
+  EXPECT_LT(exact, 2.0);
+}
+
+TEST(Tsne, IsDeterministicForASeed) {
+  const Spectra s = ClusteredSpectra(200, 20, 2, 0.5, 13);
+  NeighbourOptions options;
+  options.k = 30;
+  options.exclude_self = true;
+  const Neighbours nn = KlNeighbours(s, s, options);
+  const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 10.0));
+  TsneOptions tsne;
+  tsne.iterations = 300;
+  tsne.threads = 1;
+  const Embedding a = RunTsne(p, tsne);
+  tsne.threads = 2;
+  const Embedding b = RunTsne(p, tsne);
+  EXPECT_EQ(a, b);
+  EXPECT_THROW(RunTsne(SparseAffinities{1, {0, 0}, {}, {}}, tsne), InputError);
+}
+
+}  // namespace
+}  // namespace df3d
