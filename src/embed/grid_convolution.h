@@ -1,6 +1,7 @@
-// Linear convolution of several n x n grids with one symmetric kernel, by FFT on grids padded to
-// 2n x 2n, in single precision. The plans of a size are made once and kept: t-SNE convolves at
-// every iteration, and making an FFTW plan costs more than running it. Private to embed.
+// Linear convolution of several grids (ny rows x nx columns) with one kernel that is even in
+// both axes, by FFT on grids padded to twice the size, in single precision. The plans of a size
+// are made once and kept: t-SNE convolves at every iteration, and making an FFTW plan costs more
+// than running it. Private to the embed module.
 #pragma once
 
 #include <fftw3.h>
@@ -8,34 +9,34 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <tuple>
 #include <vector>
 
 namespace df3d {
 
 class GridConvolution {
  public:
-  // n: nodes per side of the grids; grids: how many are convolved at once.
-  GridConvolution(int n, int grids);
+  GridConvolution(int nx, int ny, int grids);
   ~GridConvolution();
   GridConvolution(const GridConvolution&) = delete;
   GridConvolution& operator=(const GridConvolution&) = delete;
 
-  int n() const { return n_; }
-  // The kernel as a function of the offset (dx, dy) in nodes, |dx|, |dy| < n; even in both.
+  // The kernel at offset (dx, dy) in nodes, 0 <= dx < nx, 0 <= dy < ny; even in both axes.
   void SetKernel(const std::function<double(int, int)>& kernel);
-  // grids[g] (n x n, row-major) is replaced by its convolution with the kernel; grids in parallel.
+  // Each grid (ny x nx, row-major) is replaced by its convolution with the kernel; the grids are
+  // done in parallel on up to `threads` threads.
   void Convolve(std::vector<std::vector<double>>& grids, int threads);
 
  private:
   struct Buffers {
-    float* real = nullptr;         // n rows x m
-    fftwf_complex* hat = nullptr;  // m rows x (m/2 + 1)
+    float* real = nullptr;         // ny rows x mx
+    fftwf_complex* hat = nullptr;  // my rows x hx
   };
-  int n_, m_, h_;
+  int nx_, ny_, mx_, my_, hx_;
   std::vector<Buffers> buffers_;
-  float* kernel_real_ = nullptr;  // m x m
-  fftwf_complex* kernel_hat_ = nullptr;
-  std::vector<float> kernel_spectrum_;  // real: the kernel is even
+  float* quadrant_ = nullptr;           // (ny+1) x (nx+1): the kernel for offsets 0..n
+  float* quadrant_hat_ = nullptr;       // its 2D type-I DCT
+  std::vector<float> kernel_spectrum_;  // my x hx, real since the kernel is even
   fftwf_plan kernel_plan_ = nullptr;
   fftwf_plan rows_forward_ = nullptr, columns_forward_ = nullptr;
   fftwf_plan columns_backward_ = nullptr, rows_backward_ = nullptr;
@@ -44,10 +45,10 @@ class GridConvolution {
 // Convolutions by size, made on first use.
 class GridConvolutionCache {
  public:
-  GridConvolution& Get(int n, int grids);
+  GridConvolution& Get(int nx, int ny, int grids);
 
  private:
-  std::map<std::pair<int, int>, std::unique_ptr<GridConvolution>> cache_;
+  std::map<std::tuple<int, int, int>, std::unique_ptr<GridConvolution>> cache_;
 };
 
 }  // namespace df3d

@@ -9,15 +9,21 @@
 namespace df3d {
 namespace {
 
-// The smallest m >= n whose only prime factors are 2, 3, 5 and 7: FFTW is fastest there.
-int FftFriendly(int n) {
-  for (int m = std::max(n, 1);; ++m) {
-    int r = m;
-    for (const int p : {2, 3, 5, 7}) {
+// Whether n's only prime factors are 2, 3 and 5: FFTW is fastest there.
+bool FftFriendly(int n) {
+  {
+    int r = n;
+    for (const int p : {2, 3, 5}) {
       while (r % p == 0) r /= p;
     }
-    if (r == 1) return m;
+    return r == 1;
   }
+}
+
+// The fewest boxes >= `boxes` whose padded node count 2 * boxes * nodes is FFT-friendly.
+int FriendlyBoxes(int boxes, int nodes) {
+  while (!FftFriendly(2 * boxes * nodes)) ++boxes;
+  return boxes;
 }
 
 // Lagrange weights at u in [0, 1] for nodes at (k + 0.5) / nodes.
@@ -50,18 +56,20 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   const Eigen::Vector2d hi = sources.colwise().maxCoeff().transpose();
   centre_ = 0.5 * (lo + hi);
   sources_ = sources.rowwise() - centre_.transpose();
-  // A square grid: one spacing for both axes keeps the kernel grid symmetric.
-  const double extent = std::max({(hi - lo).maxCoeff() + 2.0 * options.margin, 1e-6});
-  boxes_ = std::max(options.min_boxes, static_cast<int>(std::ceil(extent / options.box_width)));
-  // Round the padded FFT length up to a fast size by adding boxes.
-  while (FftFriendly(2 * boxes_ * options.nodes) != 2 * boxes_ * options.nodes) ++boxes_;
-  box_ = extent / boxes_;
-  n_ = boxes_ * options.nodes;
-  lo_x_ = -0.5 * extent;
-  lo_y_ = -0.5 * extent;
+  // One box size for both axes (the kernel depends on distance), at most box_width, and at
+  // least min_boxes along the longer side.
+  const Eigen::Vector2d extent = ((hi - lo).array() + 2.0 * options.margin).max(1e-6).matrix();
+  box_ = std::min(options.box_width, extent.maxCoeff() / options.min_boxes);
+  boxes_x_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.x() / box_ - 1e-9))), options.nodes);
+  boxes_y_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.y() / box_ - 1e-9))), options.nodes);
+  nx_ = boxes_x_ * options.nodes;
+  ny_ = boxes_y_ * options.nodes;
+  // The grid is centred on the sources.
+  lo_x_ = -0.5 * boxes_x_ * box_;
+  lo_y_ = -0.5 * boxes_y_ * box_;
 
   // Spread the four charges of every source onto the nodes.
-  std::vector<std::vector<double>> charge(4, std::vector<double>(static_cast<std::size_t>(n_) * n_, 0.0));
+  std::vector<std::vector<double>> charge(4, std::vector<double>(static_cast<std::size_t>(nx_) * ny_, 0.0));
   source_stencils_.resize(sources_.rows());
   const int nodes = options.nodes;
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
@@ -70,7 +78,7 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
     source_stencils_[i] = s;
     const double q[4] = {1.0, x, y, x * x + y * y};
     for (int ky = 0; ky < nodes; ++ky) {
-      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * n_ + s.box_x * nodes;
+      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
       for (int kx = 0; kx < nodes; ++kx) {
         const double w = s.wx[kx] * s.wy[ky];
         for (int c = 0; c < 4; ++c) charge[c][row + kx] += w * q[c];
@@ -78,7 +86,7 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
     }
   }
   GridConvolutionCache local;
-  GridConvolution& convolution = (cache ? *cache : local).Get(n_, 4);
+  GridConvolution& convolution = (cache ? *cache : local).Get(nx_, ny_, 4);
   const double h = box_ / nodes;
   convolution.SetKernel([h](int dx, int dy) { return Kernel2(h * dx, h * dy); });
   convolution.Convolve(charge, threads);
@@ -88,8 +96,8 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
 KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
   Stencil s;
   const double fx = (x - lo_x_) / box_, fy = (y - lo_y_) / box_;
-  s.box_x = std::clamp(static_cast<int>(std::floor(fx)), 0, boxes_ - 1);
-  s.box_y = std::clamp(static_cast<int>(std::floor(fy)), 0, boxes_ - 1);
+  s.box_x = std::clamp(static_cast<int>(std::floor(fx)), 0, boxes_x_ - 1);
+  s.box_y = std::clamp(static_cast<int>(std::floor(fy)), 0, boxes_y_ - 1);
   LagrangeWeights(fx - s.box_x, options_.nodes, s.wx);
   LagrangeWeights(fy - s.box_y, options_.nodes, s.wy);
   return s;
@@ -102,7 +110,7 @@ Sums4 KernelSums::AtSources() const {
     const Stencil& s = source_stencils_[i];
     double acc[4] = {0, 0, 0, 0};
     for (int ky = 0; ky < nodes; ++ky) {
-      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * n_ + s.box_x * nodes;
+      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
       for (int kx = 0; kx < nodes; ++kx) {
         const double w = s.wx[kx] * s.wy[ky];
         for (int c = 0; c < 4; ++c) acc[c] += w * potential_[c][row + kx];
@@ -115,7 +123,7 @@ Sums4 KernelSums::AtSources() const {
 
 bool KernelSums::Inside(double x, double y) const {
   const double u = x - centre_.x(), v = y - centre_.y();
-  const double hi_x = lo_x_ + boxes_ * box_, hi_y = lo_y_ + boxes_ * box_;
+  const double hi_x = lo_x_ + boxes_x_ * box_, hi_y = lo_y_ + boxes_y_ * box_;
   return u >= lo_x_ && u <= hi_x && v >= lo_y_ && v <= hi_y;
 }
 
@@ -133,7 +141,7 @@ Eigen::Vector4d KernelSums::At(double x, double y) const {
   const Stencil s = StencilAt(u, v);
   const int nodes = options_.nodes;
   for (int ky = 0; ky < nodes; ++ky) {
-    const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * n_ + s.box_x * nodes;
+    const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
     for (int kx = 0; kx < nodes; ++kx) {
       const double w = s.wx[kx] * s.wy[ky];
       for (int c = 0; c < 4; ++c) acc[c] += w * potential_[c][row + kx];

@@ -48,9 +48,9 @@ class KernelSums {
   Points2 sources_;  // relative to centre_
   Eigen::Vector2d centre_;
   double lo_x_ = 0, lo_y_ = 0, box_ = 1;
-  int boxes_ = 0;
-  int n_ = 0;                                   // nodes per side
-  std::vector<std::vector<double>> potential_;  // 4 grids of n_ x n_, row = y
+  int boxes_x_ = 0, boxes_y_ = 0;
+  int nx_ = 0, ny_ = 0;                         // nodes per row and per column
+  std::vector<std::vector<double>> potential_;  // 4 grids of ny_ x nx_, row = y
   std::vector<Stencil> source_stencils_;
 };
 
