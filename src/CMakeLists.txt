@@ -73,15 +73,18 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
 add_library(df3d_embed STATIC
-  embed/affinities.cc embed/density.cc embed/fftw_planner.cc embed/grid_convolution.cc embed/kernel_sums.cc
-  embed/tsne.cc embed/watershed.cc embed/wavelet.cc)
+  embed/affinities.cc embed/density.cc embed/joint_angles.cc embed/one_euro.cc embed/fftw_planner.cc embed/grid_convolution.cc embed/kernel_sums.cc
+  embed/embed.cc embed/map_files.cc embed/reembed.cc embed/tsne.cc embed/watershed.cc embed/wavelet.cc)
 target_include_directories(df3d_embed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/embed)
-target_link_libraries(df3d_embed PUBLIC df3d_io PRIVATE df3d_warnings PkgConfig::FFTW3)
+target_link_libraries(df3d_embed PUBLIC df3d_io
+  PRIVATE df3d_warnings PkgConfig::FFTW3 nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 
 # --- cli: one function per subcommand; main.cc only dispatches ------------------
 add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/correct_command.cc
-  cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc)
-target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_correct df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog)
+  cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc
+  cli/angles_command.cc cli/embed_command.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_correct df3d_embed df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog
+  nlohmann_json::nlohmann_json)
 if(DF3D_WITH_TORCH)
   target_sources(df3d_cli PRIVATE cli/pose2d_command.cc cli/train_command.cc)
   target_link_libraries(df3d_cli PRIVATE df3d_pose2d)

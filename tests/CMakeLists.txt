@@ -34,6 +34,7 @@ df3d_test(embed tsne LIBS df3d_embed)
 target_include_directories(embed_tsne_test PRIVATE ${CMAKE_SOURCE_DIR}/src/embed)
 df3d_test(embed watershed LIBS df3d_embed)
 df3d_test(embed wavelet LIBS df3d_embed)
+df3d_test(embed joint_angles LIBS df3d_embed df3d_synth)
 target_compile_definitions(embed_watershed_test PRIVATE DF3D_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(DF3D_WITH_TORCH)

@@ -41,6 +41,8 @@ Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
 Command AddTrainCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddEval2dCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddLabelsCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddAnglesCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddEmbedCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 
 // A model file as given, else the file of that name in df3d's models/ folder; InputError if neither.
 std::filesystem::path ResolveModel(const std::string& name);

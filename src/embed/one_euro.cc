@@ -3,7 +3,6 @@
 #include "df3d/embed/one_euro.h"
 
 #include <cmath>
-#include <limits>
 #include <numbers>
 
 #include "df3d/util/error.h"

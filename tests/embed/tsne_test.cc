@@ -9,6 +9,7 @@
 #include <random>
 
 #include "df3d/embed/affinities.h"
+#include "df3d/embed/reembed.h"
 #include "df3d/util/error.h"
 #include "kernel_sums.h"
 
@@ -193,6 +194,40 @@ TEST(Tsne, IsDeterministicForASeed) {
   const Embedding b = RunTsne(p, tsne);
   EXPECT_EQ(a, b);
   EXPECT_THROW(RunTsne(SparseAffinities{1, {0, 0}, {}, {}}, tsne), InputError);
+}
+
+TEST(Reembedder, PlacesNewFramesAmongTheirOwnCluster) {
+  const int clusters = 4;
+  const Spectra all = ClusteredSpectra(1400, 50, clusters, 0.6, 17);
+  const Spectra training = all.topRows(1000), held_out = all.bottomRows(400);
+  NeighbourOptions options;
+  options.k = 90;
+  options.exclude_self = true;
+  const Neighbours nn = KlNeighbours(training, training, options);
+  TsneOptions tsne;
+  tsne.iterations = 400;
+  const Embedding map = RunTsne(JointAffinities(nn, ConditionalAffinities(nn, 30.0)), tsne);
+  ReembedOptions reembed;
+  reembed.perplexity = 30.0;
+  reembed.neighbours = 90;
+  const Reembedder reembedder(training, map, reembed);
+  const Embedding placed = reembedder.Place(held_out);
+  ASSERT_EQ(placed.rows(), 400);
+  ASSERT_TRUE(placed.allFinite());
+  int right = 0;
+  for (int i = 0; i < 400; ++i) {
+    Eigen::Index nearest;
+    (map.rowwise() - placed.row(i)).rowwise().squaredNorm().minCoeff(&nearest);
+    right += nearest % clusters == (1000 + i) % clusters;
+  }
+  EXPECT_GE(right, 390);
+  // A training frame placed again lands near where t-SNE put it, relative to the map's size.
+  const Embedding again = reembedder.Place(training.topRows(100));
+  const double extent = (map.colwise().maxCoeff() - map.colwise().minCoeff()).maxCoeff();
+  std::vector<double> moved;
+  for (int i = 0; i < 100; ++i) moved.push_back((again.row(i) - map.row(i)).norm());
+  std::sort(moved.begin(), moved.end());
+  EXPECT_LT(moved[50], 0.05 * extent);
 }
 
 }  // namespace

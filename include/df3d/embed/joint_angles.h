@@ -1,9 +1,18 @@
 // The 34 joint angles of `df3d angles`, from the 38 keypoints of a fly's 3D pose.
 //
-// A body frame is fixed once per recording (the thorax of a tethered fly does not move): origin
-// at the mean of the six body_coxa points, x forward (hind towards front body_coxa pairs), z up
-// (from the tarsus tips towards the thorax, orthogonal to x), y towards the right side. The
-// "ground plane" is the body frame's x-y plane. Per leg (RF RM RH LF LM LH), in degrees:
+// A body frame is fixed once per recording from the thorax alone (a tethered fly's thorax does
+// not move, and a frame that followed the legs would differ between a grooming and a walking
+// fly). It uses the spatial medians over frames of the six body_coxa points: a spatial median,
+// unlike a per-coordinate one, turns with the points, so the frame does not depend on the
+// world's axes. Origin at their centroid; x forward, from the hind towards the front pair's
+// midpoint; y towards the right side, from the left points' centroid to the right ones', made
+// orthogonal to x; z orthogonal to both, on the side away from the tarsus tips (their medians
+// tell up from down, nothing more, so a world of either handedness gives the same angles). The
+// "ground plane" is the x-y plane: anatomical, not the ball's. The front coxae sit higher than
+// the hind ones, so it is pitched nose up against the plane of the footholds (by 5.4 degrees in
+// df3d::synth::FlyModel, whose leg angles are relative to a horizontal level with the middle and
+// hind coxae).
+// Per leg (RF RM RH LF LM LH), in degrees:
 //   {leg}_ThC_yaw      coxa direction in the ground plane, from lateral towards the head (+)
 //   {leg}_ThC_pitch    coxa elevation above the ground plane (negative: pointing down)
 //   {leg}_CTr_flexion  interior angle between coxa and femur (180 = straight)
@@ -13,6 +22,7 @@
 // head_pitch (elevation of the antennae's midpoint seen from the front body_coxa pair's
 // midpoint), abdomen_pitch (elevation of the abdomen's axis: the stripes' midline from stripe_1
 // to stripe_3, tip up +), abdomen_yaw (that axis's heading in the ground plane, towards the right +).
+// The 3D traces are gap-filled and filtered per world coordinate before any of this.
 #pragma once
 
 #include <string>

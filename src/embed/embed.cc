@@ -1,0 +1,319 @@
+#include "df3d/embed/embed.h"
+
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <random>
+
+#include "df3d/embed/reembed.h"
+#include "df3d/embed/watershed.h"
+#include "df3d/util/error.h"
+
+namespace df3d {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// A frame of a stream: (stream, row).
+struct FrameRef {
+  int stream;
+  int row;
+};
+
+void CheckStreams(const std::vector<FeatureStream>& streams, int features) {
+  if (streams.empty()) ThrowInputError("embed: no recordings to embed");
+  for (const FeatureStream& s : streams) {
+    if (s.traces.cols() != features) {
+      ThrowInputError("{}: {} features per frame, but {} expected (every recording must have the same)",
+                      s.experiment, s.traces.cols(), features);
+    }
+    if (s.traces.rows() < 2)
+      ThrowInputError("{}: {} frames, at least 2 needed", s.experiment, s.traces.rows());
+    if (static_cast<Eigen::Index>(s.fnum.size()) != s.traces.rows()) {
+      ThrowInputError("{}: {} frame numbers for {} frames", s.experiment, s.fnum.size(), s.traces.rows());
+    }
+    if (!(s.fps > 0.0)) ThrowInputError("{}: frame rate {} is not positive", s.experiment, s.fps);
+  }
+}
+
+// The top two principal axes of `x`'s rows by subspace iteration, as the starting layout of
+// t-SNE (scaled to a standard deviation of 1e-4, as sklearn's "pca" initialisation).
+Embedding PcaStart(const Spectra& x) {
+  const Eigen::RowVectorXd mean = x.cast<double>().colwise().mean();
+  const Eigen::MatrixXd centred = x.cast<double>().rowwise() - mean;
+  Eigen::MatrixXd v = Eigen::MatrixXd::Identity(x.cols(), 2);
+  for (Eigen::Index d = 0; d < x.cols(); ++d) v(d, d % 2) += 1e-3 * ((d * 7919) % 13);
+  for (int it = 0; it < 50; ++it) {
+    const Eigen::MatrixXd w = centred.transpose() * (centred * v);
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(w);
+    v = qr.householderQ() * Eigen::MatrixXd::Identity(x.cols(), 2);
+  }
+  for (int c = 0; c < 2; ++c) {  // a deterministic sign: the largest component positive
+    Eigen::Index largest;
+    v.col(c).cwiseAbs().maxCoeff(&largest);
+    if (v(largest, c) < 0) v.col(c) *= -1.0;
+  }
+  Embedding y = centred * v;
+  const double sd = std::sqrt((y.col(0).array() - y.col(0).mean()).square().mean());
+  if (sd > 0.0) y *= 1e-4 / sd;
+  return y;
+}
+
+Embedding TsneOf(const Spectra& spectra, const EmbedOptions& options, double* kl) {
+  NeighbourOptions nn;
+  nn.k = static_cast<int>(std::floor(3.0 * options.perplexity));
+  nn.exclude_self = true;
+  nn.threads = options.threads;
+  const Neighbours neighbours = KlNeighbours(spectra, spectra, nn);
+  const SparseAffinities p =
+      JointAffinities(neighbours, ConditionalAffinities(neighbours, options.perplexity, options.threads));
+  TsneOptions tsne = options.tsne;
+  tsne.seed = options.seed;
+  tsne.threads = options.threads;
+  TsneReport report;
+  Embedding y = RunTsne(p, tsne, PcaStart(spectra), &report);
+  if (kl) *kl = report.kl_divergence;
+  return y;
+}
+
+// Regions of a small embedding, for the importance sampling (a coarse 200 px map).
+std::vector<int> CoarseRegions(const Embedding& y) {
+  DensityOptions coarse;
+  coarse.grid = 200;
+  coarse.sigma_px = 4.0;
+  const GridFrame frame = FrameFor(y, coarse);
+  const Eigen::ArrayXXi regions = Watershed(-PointDensity(y, frame, coarse));
+  std::vector<int> out(y.rows());
+  for (Eigen::Index i = 0; i < y.rows(); ++i) out[i] = regions(frame.Row(y(i, 1)), frame.Column(y(i, 0)));
+  return out;
+}
+
+// MotionMapper's importance sampling: each pool of recordings is subsampled and embedded on its
+// own, its behaviours found as watershed regions, and the pool's share of the training set drawn
+// from every region in proportion to its size, with at least min_per_region frames from each.
+std::vector<FrameRef> SampleTraining(const std::vector<FeatureStream>& streams,
+                                     const std::vector<Spectra>& spectra,
+                                     const std::vector<std::vector<bool>>& has_data, std::int64_t total,
+                                     const EmbedOptions& options, std::mt19937_64& random) {
+  std::vector<FrameRef> training;
+  std::vector<FrameRef> pool;
+  const auto flush = [&](bool last) {
+    if (pool.empty() || (!last && static_cast<int>(pool.size()) < options.pool_frames)) return;
+    const int budget = std::max<int>(
+        1, static_cast<int>(std::llround(static_cast<double>(options.training_size) * pool.size() / total)));
+    std::shuffle(pool.begin(), pool.end(), random);
+    const int samples =
+        static_cast<int>(std::min<std::size_t>(pool.size(), std::max(options.pool_samples, 2 * budget)));
+    std::vector<FrameRef> sample(pool.begin(), pool.begin() + samples);
+    if (samples <= budget) {
+      training.insert(training.end(), sample.begin(), sample.end());
+    } else {
+      Spectra x(samples, spectra[sample[0].stream].cols());
+      for (int i = 0; i < samples; ++i) x.row(i) = spectra[sample[i].stream].row(sample[i].row);
+      EmbedOptions quick = options;
+      quick.tsne.iterations = std::min(options.tsne.iterations, 500);
+      const std::vector<int> region = CoarseRegions(TsneOf(x, quick, nullptr));
+      std::map<int, std::vector<int>> members;
+      for (int i = 0; i < samples; ++i) members[region[i]].push_back(i);
+      for (auto& [r, m] : members) {
+        const int share = static_cast<int>(std::llround(static_cast<double>(budget) * m.size() / samples));
+        const int take = std::min<int>(static_cast<int>(m.size()), std::max(share, options.min_per_region));
+        for (int i = 0; i < take; ++i) training.push_back(sample[m[i]]);  // `sample` is shuffled
+      }
+    }
+    pool.clear();
+  };
+  for (int s = 0; s < static_cast<int>(streams.size()); ++s) {
+    for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
+      if (has_data[s][r]) pool.push_back({s, r});
+    }
+    flush(false);
+  }
+  flush(true);
+  return training;
+}
+
+void Validate(const EmbedOptions& options) {
+  if (!(options.perplexity >= 1.0))
+    ThrowInputError("embed: perplexity {} must be at least 1", options.perplexity);
+  if (options.training_size < 10)
+    ThrowInputError("embed: training size {} must be at least 10", options.training_size);
+  if (options.pool_samples < 10 || options.pool_frames < 1 || options.min_per_region < 0 ||
+      options.chunk_frames < 1) {
+    ThrowInputError(
+        "embed: pool_samples >= 10, pool_frames >= 1, min_per_region >= 0, chunk_frames >= 1 expected");
+  }
+}
+
+// Re-embeds every frame with data that has no position yet, chunk by chunk.
+void PlaceRest(const Reembedder& reembedder, const std::vector<Spectra>& spectra,
+               const std::vector<std::vector<bool>>& has_data, const EmbedOptions& options,
+               EmbedResult& result) {
+  for (std::size_t s = 0; s < spectra.size(); ++s) {
+    StreamPlacement& placement = result.placements[s];
+    std::vector<int> rows;
+    for (Eigen::Index r = 0; r < placement.positions.rows(); ++r) {
+      if (has_data[s][r] && std::isnan(placement.positions(r, 0))) rows.push_back(static_cast<int>(r));
+    }
+    for (std::size_t begin = 0; begin < rows.size(); begin += options.chunk_frames) {
+      const std::size_t end = std::min(rows.size(), begin + options.chunk_frames);
+      Spectra chunk(end - begin, spectra[s].cols());
+      for (std::size_t i = begin; i < end; ++i) chunk.row(i - begin) = spectra[s].row(rows[i]);
+      const Embedding placed = reembedder.Place(chunk);
+      for (std::size_t i = begin; i < end; ++i) placement.positions.row(rows[i]) = placed.row(i - begin);
+    }
+  }
+}
+
+void AssignRegions(const BehaviourMap& map, EmbedResult& result) {
+  for (StreamPlacement& placement : result.placements) {
+    placement.regions.assign(placement.positions.rows(), 0);
+    for (Eigen::Index r = 0; r < placement.positions.rows(); ++r) {
+      const double x = placement.positions(r, 0), y = placement.positions(r, 1);
+      if (std::isnan(x)) continue;
+      placement.regions[r] = map.regions(map.frame.Row(y), map.frame.Column(x));
+    }
+  }
+}
+
+std::vector<Spectra> AllSpectra(const std::vector<FeatureStream>& streams, const WaveletOptions& wavelet,
+                                int threads, std::vector<std::vector<bool>>& has_data, EmbedResult& result) {
+  std::vector<Spectra> spectra;
+  has_data.resize(streams.size());
+  for (std::size_t s = 0; s < streams.size(); ++s) {
+    spectra.push_back(StreamSpectra(streams[s], wavelet, threads, &has_data[s]));
+    StreamPlacement placement;
+    placement.positions = Embedding::Constant(streams[s].traces.rows(), 2, std::nan(""));
+    result.placements.push_back(std::move(placement));
+    for (const bool b : has_data[s]) (b ? result.report.frames : result.report.frames_without_data) += 1;
+  }
+  return spectra;
+}
+
+}  // namespace
+
+Spectra StreamSpectra(const FeatureStream& stream, const WaveletOptions& wavelet, int threads,
+                      std::vector<bool>* has_data) {
+  Spectra spectra = WaveletSpectra(stream.traces, stream.fps, wavelet, threads);
+  if (has_data) {
+    has_data->assign(stream.traces.rows(), false);
+    for (Eigen::Index r = 0; r < stream.traces.rows(); ++r)
+      (*has_data)[r] = stream.traces.row(r).isFinite().any();
+  }
+  NormaliseRows(spectra);
+  return spectra;
+}
+
+EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptions& options,
+                     const EmbedProgress& progress) {
+  Validate(options);
+  CheckStreams(streams, streams.empty() ? 0 : static_cast<int>(streams[0].traces.cols()));
+  const auto tell = [&](const char* stage) {
+    if (progress) progress(stage);
+  };
+  EmbedResult result;
+  auto start = Clock::now();
+  tell("wavelets");
+  std::vector<std::vector<bool>> has_data;
+  const std::vector<Spectra> spectra =
+      AllSpectra(streams, options.wavelet, options.threads, has_data, result);
+  result.report.seconds_wavelets = Since(start);
+  if (result.report.frames < 10) {
+    ThrowInputError(
+        "embed: {} frames with data in all recordings, at least 10 needed (are the angles all NaN?)",
+        result.report.frames);
+  }
+
+  start = Clock::now();
+  tell("sampling");
+  std::mt19937_64 random(options.seed);
+  std::vector<FrameRef> training;
+  if (result.report.frames <= options.training_size) {
+    for (int s = 0; s < static_cast<int>(streams.size()); ++s) {
+      for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
+        if (has_data[s][r]) training.push_back({s, r});
+      }
+    }
+  } else {
+    training = SampleTraining(streams, spectra, has_data, result.report.frames, options, random);
+  }
+  result.report.seconds_sampling = Since(start);
+
+  start = Clock::now();
+  tell("t-SNE");
+  BehaviourMap& map = result.map;
+  map.features = static_cast<int>(streams[0].traces.cols());
+  map.wavelet = options.wavelet;
+  map.perplexity = options.perplexity;
+  map.training.resize(static_cast<Eigen::Index>(training.size()), spectra[0].cols());
+  for (std::size_t i = 0; i < training.size(); ++i)
+    map.training.row(i) = spectra[training[i].stream].row(training[i].row);
+  map.training_positions = TsneOf(map.training, options, &result.report.kl_divergence);
+  for (std::size_t i = 0; i < training.size(); ++i) {
+    result.placements[training[i].stream].positions.row(training[i].row) = map.training_positions.row(i);
+  }
+  result.report.training_frames = static_cast<int>(training.size());
+  result.report.seconds_tsne = Since(start);
+
+  start = Clock::now();
+  tell("re-embedding");
+  ReembedOptions reembed;
+  reembed.perplexity = options.perplexity;
+  reembed.neighbours = static_cast<int>(std::floor(3.0 * options.perplexity));
+  reembed.threads = options.threads;
+  const Reembedder reembedder(map.training, map.training_positions, reembed);
+  PlaceRest(reembedder, spectra, has_data, options, result);
+  result.report.seconds_reembed = Since(start);
+
+  start = Clock::now();
+  tell("density");
+  std::int64_t placed = 0;
+  for (const auto& p : result.placements)
+    placed += (p.positions.col(0).array() == p.positions.col(0).array()).count();
+  Embedding all(placed, 2);
+  Eigen::Index row = 0;
+  for (const auto& p : result.placements) {
+    for (Eigen::Index r = 0; r < p.positions.rows(); ++r) {
+      if (!std::isnan(p.positions(r, 0))) all.row(row++) = p.positions.row(r);
+    }
+  }
+  map.frame = FrameFor(all, options.density);
+  map.density = PointDensity(all, map.frame, options.density);
+  map.regions = Watershed(-map.density);
+  result.report.regions = map.regions.maxCoeff();
+  AssignRegions(map, result);
+  result.report.seconds_density = Since(start);
+  return result;
+}
+
+EmbedResult ApplyMap(const BehaviourMap& map, const std::vector<FeatureStream>& streams,
+                     const EmbedOptions& options, const EmbedProgress& progress) {
+  Validate(options);
+  CheckStreams(streams, map.features);
+  EmbedResult result;
+  result.map = map;
+  auto start = Clock::now();
+  if (progress) progress("wavelets");
+  std::vector<std::vector<bool>> has_data;
+  const std::vector<Spectra> spectra = AllSpectra(streams, map.wavelet, options.threads, has_data, result);
+  result.report.seconds_wavelets = Since(start);
+  start = Clock::now();
+  if (progress) progress("re-embedding");
+  ReembedOptions reembed;
+  reembed.perplexity = map.perplexity;
+  reembed.neighbours = static_cast<int>(std::floor(3.0 * map.perplexity));
+  reembed.threads = options.threads;
+  const Reembedder reembedder(map.training, map.training_positions, reembed);
+  PlaceRest(reembedder, spectra, has_data, options, result);
+  result.report.seconds_reembed = Since(start);
+  result.report.regions = map.regions.maxCoeff();
+  AssignRegions(map, result);
+  return result;
+}
+
+}  // namespace df3d
