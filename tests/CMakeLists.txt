@@ -16,6 +16,7 @@ df3d_test(io manifest LIBS df3d_io)
 df3d_test(io experiment LIBS df3d_io opencv_imgcodecs)
 df3d_test(cli cli LIBS df3d_cli)
 df3d_test(cli calibrate_cli LIBS df3d_cli nlohmann_json::nlohmann_json)
+df3d_test(cli embed_cli LIBS df3d_cli df3d_synth)
 
 # The executable itself, as a user runs it on the real sample.
 add_test(NAME cli.df3d_info_on_sample
@@ -35,6 +36,7 @@ target_include_directories(embed_tsne_test PRIVATE ${CMAKE_SOURCE_DIR}/src/embed
 df3d_test(embed watershed LIBS df3d_embed)
 df3d_test(embed wavelet LIBS df3d_embed)
 df3d_test(embed joint_angles LIBS df3d_embed df3d_synth)
+df3d_test(embed embed LIBS df3d_embed df3d_synth)
 target_compile_definitions(embed_watershed_test PRIVATE DF3D_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(DF3D_WITH_TORCH)
