@@ -57,6 +57,9 @@ int RunAngles(const AnglesCommandOptions& options, const GlobalOptions& global, 
   out << fmt::format("{} angles x {} frames ({:.1f}% known) at {} fps\nwrote {}\n", result.names.size(),
                      result.fnum.size(), 100.0 * known / std::max<Eigen::Index>(1, result.values.size()),
                      setup.rig.fps, out_path.string());
+  // A stage of the experiment only when it wrote into the experiment (a read-only recording can
+  // be processed with --out elsewhere).
+  if (!options.out.empty()) return kExitOk;
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   RecordStage(experiment, "angles", {ExperimentPath(points_path, experiment)},
               {{"max_gap", std::to_string(angles.max_gap)},
