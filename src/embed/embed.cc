@@ -93,45 +93,96 @@ std::vector<int> CoarseRegions(const Embedding& y) {
   return out;
 }
 
+// A stream's spectra, computed when needed (holding every stream's at once would take 3.4 GB per
+// million frames), with the time it took added up.
+class SpectraSource {
+ public:
+  SpectraSource(const std::vector<FeatureStream>& streams, const WaveletOptions& wavelet, int threads)
+      : streams_(streams), wavelet_(wavelet), threads_(threads) {}
+  Spectra Of(int stream) {
+    const auto start = Clock::now();
+    Spectra s = StreamSpectra(streams_[stream], wavelet_, threads_, nullptr);
+    seconds_ += Since(start);
+    return s;
+  }
+  double seconds() const { return seconds_; }
+
+ private:
+  const std::vector<FeatureStream>& streams_;
+  WaveletOptions wavelet_;
+  int threads_;
+  double seconds_ = 0.0;
+};
+
+struct TrainingSet {
+  std::vector<FrameRef> frames;
+  std::vector<Eigen::RowVectorXf> rows;  // their spectra
+};
+
+// Every frame with data, when there are few enough.
+TrainingSet AllFrames(const std::vector<std::vector<bool>>& has_data, SpectraSource& source) {
+  TrainingSet training;
+  for (int s = 0; s < static_cast<int>(has_data.size()); ++s) {
+    const Spectra spectra = source.Of(s);
+    for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
+      if (!has_data[s][r]) continue;
+      training.frames.push_back({s, r});
+      training.rows.push_back(spectra.row(r));
+    }
+  }
+  return training;
+}
+
 // MotionMapper's importance sampling: each pool of recordings is subsampled and embedded on its
 // own, its behaviours found as watershed regions, and the pool's share of the training set drawn
 // from every region in proportion to its size, with at least min_per_region frames from each.
-std::vector<FrameRef> SampleTraining(const std::vector<FeatureStream>& streams,
-                                     const std::vector<Spectra>& spectra,
-                                     const std::vector<std::vector<bool>>& has_data, std::int64_t total,
-                                     const EmbedOptions& options, std::mt19937_64& random) {
-  std::vector<FrameRef> training;
-  std::vector<FrameRef> pool;
+TrainingSet SampleTraining(const std::vector<std::vector<bool>>& has_data, std::int64_t total,
+                           const EmbedOptions& options, std::mt19937_64& random, SpectraSource& source) {
+  TrainingSet training;
+  std::vector<int> pool_streams;
+  std::int64_t pool_frames = 0;
   const auto flush = [&](bool last) {
-    if (pool.empty() || (!last && static_cast<int>(pool.size()) < options.pool_frames)) return;
+    if (pool_streams.empty() || (!last && pool_frames < options.pool_frames)) return;
+    std::map<int, Spectra> spectra;
+    std::vector<FrameRef> pool;
+    for (const int s : pool_streams) {
+      spectra[s] = source.Of(s);
+      for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
+        if (has_data[s][r]) pool.push_back({s, r});
+      }
+    }
     const int budget = std::max<int>(
         1, static_cast<int>(std::llround(static_cast<double>(options.training_size) * pool.size() / total)));
     std::shuffle(pool.begin(), pool.end(), random);
     const int samples =
         static_cast<int>(std::min<std::size_t>(pool.size(), std::max(options.pool_samples, 2 * budget)));
-    std::vector<FrameRef> sample(pool.begin(), pool.begin() + samples);
+    std::vector<FrameRef> chosen;
     if (samples <= budget) {
-      training.insert(training.end(), sample.begin(), sample.end());
+      chosen.assign(pool.begin(), pool.begin() + samples);
     } else {
-      Spectra x(samples, spectra[sample[0].stream].cols());
-      for (int i = 0; i < samples; ++i) x.row(i) = spectra[sample[i].stream].row(sample[i].row);
+      Spectra x(samples, spectra.begin()->second.cols());
+      for (int i = 0; i < samples; ++i) x.row(i) = spectra[pool[i].stream].row(pool[i].row);
       EmbedOptions quick = options;
       quick.tsne.iterations = std::min(options.tsne.iterations, 500);
       const std::vector<int> region = CoarseRegions(TsneOf(x, quick, nullptr));
       std::map<int, std::vector<int>> members;
       for (int i = 0; i < samples; ++i) members[region[i]].push_back(i);
-      for (auto& [r, m] : members) {
+      for (const auto& [r, m] : members) {
         const int share = static_cast<int>(std::llround(static_cast<double>(budget) * m.size() / samples));
         const int take = std::min<int>(static_cast<int>(m.size()), std::max(share, options.min_per_region));
-        for (int i = 0; i < take; ++i) training.push_back(sample[m[i]]);  // `sample` is shuffled
+        for (int i = 0; i < take; ++i) chosen.push_back(pool[m[i]]);  // the pool is shuffled
       }
     }
-    pool.clear();
-  };
-  for (int s = 0; s < static_cast<int>(streams.size()); ++s) {
-    for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
-      if (has_data[s][r]) pool.push_back({s, r});
+    for (const FrameRef& f : chosen) {
+      training.frames.push_back(f);
+      training.rows.push_back(spectra[f.stream].row(f.row));
     }
+    pool_streams.clear();
+    pool_frames = 0;
+  };
+  for (int s = 0; s < static_cast<int>(has_data.size()); ++s) {
+    pool_streams.push_back(s);
+    pool_frames += std::count(has_data[s].begin(), has_data[s].end(), true);
     flush(false);
   }
   flush(true);
@@ -151,19 +202,20 @@ void Validate(const EmbedOptions& options) {
 }
 
 // Re-embeds every frame with data that has no position yet, chunk by chunk.
-void PlaceRest(const Reembedder& reembedder, const std::vector<Spectra>& spectra,
-               const std::vector<std::vector<bool>>& has_data, const EmbedOptions& options,
-               EmbedResult& result) {
-  for (std::size_t s = 0; s < spectra.size(); ++s) {
+void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>>& has_data,
+               const EmbedOptions& options, SpectraSource& source, EmbedResult& result) {
+  for (std::size_t s = 0; s < has_data.size(); ++s) {
     StreamPlacement& placement = result.placements[s];
     std::vector<int> rows;
     for (Eigen::Index r = 0; r < placement.positions.rows(); ++r) {
       if (has_data[s][r] && std::isnan(placement.positions(r, 0))) rows.push_back(static_cast<int>(r));
     }
+    if (rows.empty()) continue;
+    const Spectra spectra = source.Of(static_cast<int>(s));
     for (std::size_t begin = 0; begin < rows.size(); begin += options.chunk_frames) {
       const std::size_t end = std::min(rows.size(), begin + options.chunk_frames);
-      Spectra chunk(end - begin, spectra[s].cols());
-      for (std::size_t i = begin; i < end; ++i) chunk.row(i - begin) = spectra[s].row(rows[i]);
+      Spectra chunk(end - begin, spectra.cols());
+      for (std::size_t i = begin; i < end; ++i) chunk.row(i - begin) = spectra.row(rows[i]);
       const Embedding placed = reembedder.Place(chunk);
       for (std::size_t i = begin; i < end; ++i) placement.positions.row(rows[i]) = placed.row(i - begin);
     }
@@ -181,18 +233,20 @@ void AssignRegions(const BehaviourMap& map, EmbedResult& result) {
   }
 }
 
-std::vector<Spectra> AllSpectra(const std::vector<FeatureStream>& streams, const WaveletOptions& wavelet,
-                                int threads, std::vector<std::vector<bool>>& has_data, EmbedResult& result) {
-  std::vector<Spectra> spectra;
-  has_data.resize(streams.size());
+// Which frames have any data, and empty placements for every stream.
+std::vector<std::vector<bool>> FramesWithData(const std::vector<FeatureStream>& streams,
+                                              EmbedResult& result) {
+  std::vector<std::vector<bool>> has_data(streams.size());
   for (std::size_t s = 0; s < streams.size(); ++s) {
-    spectra.push_back(StreamSpectra(streams[s], wavelet, threads, &has_data[s]));
+    const Eigen::ArrayXXd& t = streams[s].traces;
+    has_data[s].resize(t.rows());
+    for (Eigen::Index r = 0; r < t.rows(); ++r) has_data[s][r] = t.row(r).isFinite().any();
     StreamPlacement placement;
-    placement.positions = Embedding::Constant(streams[s].traces.rows(), 2, std::nan(""));
+    placement.positions = Embedding::Constant(t.rows(), 2, std::nan(""));
     result.placements.push_back(std::move(placement));
     for (const bool b : has_data[s]) (b ? result.report.frames : result.report.frames_without_data) += 1;
   }
-  return spectra;
+  return has_data;
 }
 
 }  // namespace
@@ -217,32 +271,21 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
     if (progress) progress(stage);
   };
   EmbedResult result;
-  auto start = Clock::now();
-  tell("wavelets");
-  std::vector<std::vector<bool>> has_data;
-  const std::vector<Spectra> spectra =
-      AllSpectra(streams, options.wavelet, options.threads, has_data, result);
-  result.report.seconds_wavelets = Since(start);
+  const std::vector<std::vector<bool>> has_data = FramesWithData(streams, result);
   if (result.report.frames < 10) {
     ThrowInputError(
         "embed: {} frames with data in all recordings, at least 10 needed (are the angles all NaN?)",
         result.report.frames);
   }
+  SpectraSource source(streams, options.wavelet, options.threads);
 
-  start = Clock::now();
+  auto start = Clock::now();
   tell("sampling");
   std::mt19937_64 random(options.seed);
-  std::vector<FrameRef> training;
-  if (result.report.frames <= options.training_size) {
-    for (int s = 0; s < static_cast<int>(streams.size()); ++s) {
-      for (int r = 0; r < static_cast<int>(has_data[s].size()); ++r) {
-        if (has_data[s][r]) training.push_back({s, r});
-      }
-    }
-  } else {
-    training = SampleTraining(streams, spectra, has_data, result.report.frames, options, random);
-  }
-  result.report.seconds_sampling = Since(start);
+  const TrainingSet training = result.report.frames <= options.training_size
+                                   ? AllFrames(has_data, source)
+                                   : SampleTraining(has_data, result.report.frames, options, random, source);
+  result.report.seconds_sampling = Since(start) - source.seconds();
 
   start = Clock::now();
   tell("t-SNE");
@@ -250,14 +293,14 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
   map.features = static_cast<int>(streams[0].traces.cols());
   map.wavelet = options.wavelet;
   map.perplexity = options.perplexity;
-  map.training.resize(static_cast<Eigen::Index>(training.size()), spectra[0].cols());
-  for (std::size_t i = 0; i < training.size(); ++i)
-    map.training.row(i) = spectra[training[i].stream].row(training[i].row);
+  map.training.resize(static_cast<Eigen::Index>(training.frames.size()), training.rows[0].size());
+  for (std::size_t i = 0; i < training.rows.size(); ++i) map.training.row(i) = training.rows[i];
   map.training_positions = TsneOf(map.training, options, &result.report.kl_divergence);
-  for (std::size_t i = 0; i < training.size(); ++i) {
-    result.placements[training[i].stream].positions.row(training[i].row) = map.training_positions.row(i);
+  for (std::size_t i = 0; i < training.frames.size(); ++i) {
+    const FrameRef& f = training.frames[i];
+    result.placements[f.stream].positions.row(f.row) = map.training_positions.row(i);
   }
-  result.report.training_frames = static_cast<int>(training.size());
+  result.report.training_frames = static_cast<int>(training.frames.size());
   result.report.seconds_tsne = Since(start);
 
   start = Clock::now();
@@ -267,8 +310,10 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
   reembed.neighbours = static_cast<int>(std::floor(3.0 * options.perplexity));
   reembed.threads = options.threads;
   const Reembedder reembedder(map.training, map.training_positions, reembed);
-  PlaceRest(reembedder, spectra, has_data, options, result);
-  result.report.seconds_reembed = Since(start);
+  const double wavelets_before = source.seconds();
+  PlaceRest(reembedder, has_data, options, source, result);
+  result.report.seconds_reembed = Since(start) - (source.seconds() - wavelets_before);
+  result.report.seconds_wavelets = source.seconds();
 
   start = Clock::now();
   tell("density");
@@ -297,20 +342,18 @@ EmbedResult ApplyMap(const BehaviourMap& map, const std::vector<FeatureStream>& 
   CheckStreams(streams, map.features);
   EmbedResult result;
   result.map = map;
-  auto start = Clock::now();
-  if (progress) progress("wavelets");
-  std::vector<std::vector<bool>> has_data;
-  const std::vector<Spectra> spectra = AllSpectra(streams, map.wavelet, options.threads, has_data, result);
-  result.report.seconds_wavelets = Since(start);
-  start = Clock::now();
+  const std::vector<std::vector<bool>> has_data = FramesWithData(streams, result);
+  SpectraSource source(streams, map.wavelet, options.threads);
+  const auto start = Clock::now();
   if (progress) progress("re-embedding");
   ReembedOptions reembed;
   reembed.perplexity = map.perplexity;
   reembed.neighbours = static_cast<int>(std::floor(3.0 * map.perplexity));
   reembed.threads = options.threads;
   const Reembedder reembedder(map.training, map.training_positions, reembed);
-  PlaceRest(reembedder, spectra, has_data, options, result);
-  result.report.seconds_reembed = Since(start);
+  PlaceRest(reembedder, has_data, options, source, result);
+  result.report.seconds_reembed = Since(start) - source.seconds();
+  result.report.seconds_wavelets = source.seconds();
   result.report.regions = map.regions.maxCoeff();
   AssignRegions(map, result);
   return result;
