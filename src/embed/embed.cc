@@ -154,11 +154,12 @@ TrainingSet SampleTraining(const std::vector<std::vector<bool>>& has_data, std::
     const int budget = std::max<int>(
         1, static_cast<int>(std::llround(static_cast<double>(options.training_size) * pool.size() / total)));
     std::shuffle(pool.begin(), pool.end(), random);
-    const int samples =
-        static_cast<int>(std::min<std::size_t>(pool.size(), std::max(options.pool_samples, 2 * budget)));
+    // The pool's behaviours come from an embedding of at most pool_samples of its frames. A budget
+    // that large needs no sampling by behaviour: it is all of them, topped up at random.
+    const int samples = static_cast<int>(std::min<std::size_t>(pool.size(), options.pool_samples));
     std::vector<FrameRef> chosen;
     if (samples <= budget) {
-      chosen.assign(pool.begin(), pool.begin() + samples);
+      chosen.assign(pool.begin(), pool.begin() + std::min<std::size_t>(pool.size(), budget));
     } else {
       Spectra x(samples, spectra.begin()->second.cols());
       for (int i = 0; i < samples; ++i) x.row(i) = spectra[pool[i].stream].row(pool[i].row);

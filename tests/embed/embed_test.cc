@@ -112,7 +112,7 @@ TEST(BuildMap, ImportanceSampledTrainingSetAndReembeddingKeepBehavioursApart) {
   EmbedOptions options = FastOptions();
   options.training_size = 600;
   options.pool_frames = 1000;  // two pools
-  options.pool_samples = 400;
+  options.pool_samples = 600;  // more than a pool's budget: sampled by behaviour
   const EmbedResult result = BuildMap(Streams(flies), options);
   EXPECT_EQ(result.report.frames, 2100);
   EXPECT_GE(result.report.training_frames, 300);
