@@ -8,6 +8,9 @@ target_link_libraries(df3d_calibrate_bench PRIVATE df3d_calibrate df3d_synth df3
 add_executable(df3d_correct_bench correct_bench.cc)
 target_link_libraries(df3d_correct_bench PRIVATE df3d_correct df3d_synth df3d_warnings)
 
+add_executable(df3d_embed_bench embed_bench.cc)
+target_link_libraries(df3d_embed_bench PRIVATE df3d_embed df3d_synth df3d_warnings)
+
 add_executable(df3d_wavelet_bench wavelet_bench.cc)
 target_link_libraries(df3d_wavelet_bench PRIVATE df3d_embed df3d_warnings)
 

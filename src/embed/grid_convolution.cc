@@ -102,9 +102,16 @@ void GridConvolution::Convolve(std::vector<std::vector<double>>& grids, int thre
 }
 
 GridConvolution& GridConvolutionCache::Get(int nx, int ny, int grids) {
-  std::unique_ptr<GridConvolution>& slot = cache_[{nx, ny, grids}];
-  if (!slot) slot = std::make_unique<GridConvolution>(nx, ny, grids);
-  return *slot;
+  const std::tuple<int, int, int> key{nx, ny, grids};
+  auto it =
+      std::find_if(recent_.begin(), recent_.end(), [&](const auto& entry) { return entry.first == key; });
+  if (it == recent_.end()) {
+    if (recent_.size() == kKept) recent_.erase(recent_.begin());
+    recent_.emplace_back(key, std::make_unique<GridConvolution>(nx, ny, grids));
+    return *recent_.back().second;
+  }
+  std::rotate(it, it + 1, recent_.end());  // now the newest
+  return *recent_.back().second;
 }
 
 }  // namespace df3d

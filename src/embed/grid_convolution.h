@@ -7,7 +7,6 @@
 #include <fftw3.h>
 
 #include <functional>
-#include <map>
 #include <memory>
 #include <tuple>
 #include <vector>
@@ -42,13 +41,15 @@ class GridConvolution {
   fftwf_plan columns_backward_ = nullptr, rows_backward_ = nullptr;
 };
 
-// Convolutions by size, made on first use.
+// The convolutions of the last few sizes used, made on first use (each holds plans and buffers
+// of tens of MB: an embedding that grows through many sizes must not keep them all).
 class GridConvolutionCache {
  public:
   GridConvolution& Get(int nx, int ny, int grids);
 
  private:
-  std::map<std::tuple<int, int, int>, std::unique_ptr<GridConvolution>> cache_;
+  static constexpr std::size_t kKept = 2;
+  std::vector<std::pair<std::tuple<int, int, int>, std::unique_ptr<GridConvolution>>> recent_;  // newest last
 };
 
 }  // namespace df3d

@@ -9,21 +9,16 @@
 namespace df3d {
 namespace {
 
-// Whether n's only prime factors are 2, 3 and 5: FFTW is fastest there.
-bool FftFriendly(int n) {
-  {
-    int r = n;
-    for (const int p : {2, 3, 5}) {
-      while (r % p == 0) r /= p;
-    }
-    return r == 1;
+// The fewest boxes >= `boxes` with no prime factor but 2 and 3. FFTW is fastest on such sizes, and
+// the coarse ladder (steps of at most 1/8) means few distinct grids, hence few plans, as an
+// embedding grows.
+int FriendlyBoxes(int boxes) {
+  for (int m = std::max(boxes, 1);; ++m) {
+    int r = m;
+    while (r % 2 == 0) r /= 2;
+    while (r % 3 == 0) r /= 3;
+    if (r == 1) return m;
   }
-}
-
-// The fewest boxes >= `boxes` whose padded node count 2 * boxes * nodes is FFT-friendly.
-int FriendlyBoxes(int boxes, int nodes) {
-  while (!FftFriendly(2 * boxes * nodes)) ++boxes;
-  return boxes;
 }
 
 // Lagrange weights at u in [0, 1] for nodes at (k + 0.5) / nodes.
@@ -49,7 +44,7 @@ double Kernel2(double dx, double dy) {
 
 KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& options, int threads,
                        GridConvolutionCache* cache)
-    : options_(options) {
+    : options_(options), threads_(threads) {
   DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
   DF3D_CHECK(sources.rows() > 0 && sources.allFinite());
   const Eigen::Vector2d lo = sources.colwise().minCoeff().transpose();
@@ -60,13 +55,42 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   // least min_boxes along the longer side.
   const Eigen::Vector2d extent = ((hi - lo).array() + 2.0 * options.margin).max(1e-6).matrix();
   box_ = std::min(options.box_width, extent.maxCoeff() / options.min_boxes);
-  boxes_x_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.x() / box_ - 1e-9))), options.nodes);
-  boxes_y_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.y() / box_ - 1e-9))), options.nodes);
+  boxes_x_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.x() / box_ - 1e-9))));
+  boxes_y_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.y() / box_ - 1e-9))));
   nx_ = boxes_x_ * options.nodes;
   ny_ = boxes_y_ * options.nodes;
   // The grid is centred on the sources.
   lo_x_ = -0.5 * boxes_x_ * box_;
   lo_y_ = -0.5 * boxes_y_ * box_;
+
+  // The short-range part reaches one box; sources are bucketed in cells of that size.
+  near_ = std::max(options.near_boxes, 0.0) * box_;
+  const double cell_size = near_ > 0.0 ? near_ : box_;
+  cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / cell_size)));
+  cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / cell_size)));
+  const auto cell_of = [&](double u, double v) {
+    const int cx = std::clamp(static_cast<int>(std::floor((u - lo_x_) / cell_size)), 0, cells_x_ - 1);
+    const int cy = std::clamp(static_cast<int>(std::floor((v - lo_y_) / cell_size)), 0, cells_y_ - 1);
+    return cy * cells_x_ + cx;
+  };
+  cell_start_.assign(static_cast<std::size_t>(cells_x_) * cells_y_ + 1, 0);
+  std::vector<int> cell(sources_.rows());
+  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
+    cell[i] = cell_of(sources_(i, 0), sources_(i, 1));
+    ++cell_start_[cell[i] + 1];
+  }
+  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+  cell_source_.resize(sources_.rows());
+  {
+    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (Eigen::Index i = 0; i < sources_.rows(); ++i) cell_source_[fill[cell[i]]++] = static_cast<int>(i);
+  }
+  cell_x_.resize(sources_.rows());
+  cell_y_.resize(sources_.rows());
+  for (std::size_t k = 0; k < cell_source_.size(); ++k) {
+    cell_x_[k] = sources_(cell_source_[k], 0);
+    cell_y_[k] = sources_(cell_source_[k], 1);
+  }
 
   // Spread the four charges of every source onto the nodes.
   std::vector<std::vector<double>> charge(4, std::vector<double>(static_cast<std::size_t>(nx_) * ny_, 0.0));
@@ -88,7 +112,7 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   GridConvolutionCache local;
   GridConvolution& convolution = (cache ? *cache : local).Get(nx_, ny_, 4);
   const double h = box_ / nodes;
-  convolution.SetKernel([h](int dx, int dy) { return Kernel2(h * dx, h * dy); });
+  convolution.SetKernel([this, h](int dx, int dy) { return Far(h * h * (dx * dx + dy * dy)); });
   convolution.Convolve(charge, threads);
   potential_ = std::move(charge);
 }
@@ -103,21 +127,67 @@ KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
   return s;
 }
 
+double KernelSums::Far(double d2) const {
+  const double c = near_ * near_;
+  if (d2 >= c || near_ <= 0.0) return 1.0 / ((1.0 + d2) * (1.0 + d2));
+  // K2 as a function of s = d^2 is (1 + s)^-2; its Taylor polynomial of degree 2 at s = c.
+  const double q = 1.0 / (1.0 + c), e = d2 - c;
+  return q * q * (1.0 - 2.0 * q * e + 3.0 * q * q * e * e);
+}
+
+void KernelSums::AddNear(double u, double v, double* acc) const {
+  if (near_ <= 0.0) return;
+  const int cx = static_cast<int>(std::floor((u - lo_x_) / near_));
+  const int cy = static_cast<int>(std::floor((v - lo_y_) / near_));
+  const double r2 = near_ * near_;
+  const double q = 1.0 / (1.0 + r2);
+  const double f0 = q * q, f1 = -2.0 * q * q * q, f2 = 3.0 * q * q * q * q;
+  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+  for (int y = std::max(0, cy - 1); y <= std::min(cells_y_ - 1, cy + 1); ++y) {
+    // The three cells of a row are contiguous in the sorted order.
+    const int first = y * cells_x_ + std::max(0, cx - 1),
+              last = y * cells_x_ + std::min(cells_x_ - 1, cx + 1);
+    for (int k = cell_start_[first]; k < cell_start_[last + 1]; ++k) {
+      const double bx = cell_x_[k], by = cell_y_[k];
+      const double d2 = (u - bx) * (u - bx) + (v - by) * (v - by);
+      if (d2 >= r2) continue;
+      const double e = d2 - r2;
+      const double k2 = 1.0 / ((1.0 + d2) * (1.0 + d2));
+      const double w = k2 - (f0 + f1 * e + f2 * e * e);  // K2 minus the grid's smooth kernel
+      a0 += w;
+      a1 += w * bx;
+      a2 += w * by;
+      a3 += w * (bx * bx + by * by);
+    }
+  }
+  acc[0] += a0;
+  acc[1] += a1;
+  acc[2] += a2;
+  acc[3] += a3;
+}
+
 Sums4 KernelSums::AtSources() const {
   Sums4 sums(sources_.rows(), 4);
   const int nodes = options_.nodes;
-  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    const Stencil& s = source_stencils_[i];
-    double acc[4] = {0, 0, 0, 0};
-    for (int ky = 0; ky < nodes; ++ky) {
-      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
-      for (int kx = 0; kx < nodes; ++kx) {
-        const double w = s.wx[kx] * s.wy[ky];
-        for (int c = 0; c < 4; ++c) acc[c] += w * potential_[c][row + kx];
+  // Contiguous chunks of points per task: one task per point costs more than the point.
+  const std::size_t n = static_cast<std::size_t>(sources_.rows());
+  const std::size_t chunks = std::min<std::size_t>(n, 64);
+  ParallelFor(chunks, threads_, [&](std::size_t chunk) {
+    for (std::size_t row = chunk * n / chunks; row < (chunk + 1) * n / chunks; ++row) {
+      const Eigen::Index i = static_cast<Eigen::Index>(row);
+      const Stencil& s = source_stencils_[i];
+      double acc[4] = {0, 0, 0, 0};
+      for (int ky = 0; ky < nodes; ++ky) {
+        const std::size_t grid_row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
+        for (int kx = 0; kx < nodes; ++kx) {
+          const double w = s.wx[kx] * s.wy[ky];
+          for (int c = 0; c < 4; ++c) acc[c] += w * potential_[c][grid_row + kx];
+        }
       }
+      AddNear(sources_(i, 0), sources_(i, 1), acc);
+      sums.row(i) << acc[0], acc[1], acc[2], acc[3];
     }
-    sums.row(i) << acc[0], acc[1], acc[2], acc[3];
-  }
+  });
   return sums;
 }
 
@@ -147,6 +217,7 @@ Eigen::Vector4d KernelSums::At(double x, double y) const {
       for (int c = 0; c < 4; ++c) acc[c] += w * potential_[c][row + kx];
     }
   }
+  AddNear(u, v, acc.data());
   return acc;
 }
 

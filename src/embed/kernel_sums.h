@@ -2,7 +2,14 @@
 // points, with four charges per source (1, b_x, b_y, |b|^2, coordinates taken from the grid's
 // centre), evaluated by FFT-accelerated interpolation (Linderman et al. 2019): charges are spread
 // onto a regular grid with Lagrange weights, convolved with the kernel by FFT, and interpolated
-// back. O(N + G log G) instead of O(N^2). Private to the embed module.
+// back. O(N + G log G) instead of O(N^2).
+//
+// The kernel's sharp peak is what interpolation on a grid of 1/3-unit nodes gets wrong, and what
+// fixes t-SNE's local structure. So the kernel is split, as Ewald sums split the Coulomb
+// potential: on the grid goes a smooth kernel, equal to K2 beyond one box and a quadratic in
+// |a - b|^2 inside it (matching K2's value, slope and curvature at the box size), and the
+// difference, nonzero only within one box, is summed exactly over the neighbours found in a
+// cell list. Private to the embed module.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,10 +21,11 @@
 namespace df3d {
 
 struct InterpolationOptions {
-  double box_width = 1.0;  // boxes are at most this wide (embedding units)
-  int min_boxes = 50;      // boxes per side at least
-  int nodes = 3;           // Lagrange nodes per box and side
-  double margin = 0.0;     // extra room around the sources (units), for queries off the sources
+  double box_width = 1.0;   // boxes are at most this wide (embedding units)
+  int min_boxes = 50;       // boxes per side at least
+  int nodes = 3;            // Lagrange nodes per box and side
+  double margin = 0.0;      // extra room around the sources (units), for queries off the sources
+  double near_boxes = 2.0;  // the exact short-range part reaches this many boxes (0: grid only)
 };
 
 using Points2 = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
@@ -43,6 +51,9 @@ class KernelSums {
     std::array<double, 8> wx, wy;  // nodes <= 8
   };
   Stencil StencilAt(double x, double y) const;
+  // The exact short-range part at (u, v) (grid coordinates), added to `acc`.
+  void AddNear(double u, double v, double* acc) const;
+  double Far(double d2) const;
 
   InterpolationOptions options_;
   Points2 sources_;  // relative to centre_
@@ -52,6 +63,13 @@ class KernelSums {
   int nx_ = 0, ny_ = 0;                         // nodes per row and per column
   std::vector<std::vector<double>> potential_;  // 4 grids of ny_ x nx_, row = y
   std::vector<Stencil> source_stencils_;
+  int threads_ = 0;
+  // The short-range split: radius, and sources sorted by cell of that size.
+  double near_ = 1.0;
+  int cells_x_ = 0, cells_y_ = 0;
+  std::vector<int> cell_start_;          // cells + 1 offsets into cell_source_
+  std::vector<int> cell_source_;         // source indices, cell by cell
+  std::vector<double> cell_x_, cell_y_;  // their coordinates, in the same order (contiguous)
 };
 
 }  // namespace df3d

@@ -19,8 +19,9 @@ void ParallelRange(std::size_t n, int threads, const std::function<void(std::siz
   ParallelFor(chunks, threads, [&](std::size_t c) { work(c * n / chunks, (c + 1) * n / chunks); });
 }
 
-InterpolationOptions Interpolation(const TsneOptions& options) {
+InterpolationOptions Interpolation(const TsneOptions& options, double exaggeration) {
   InterpolationOptions o;
+  o.near_boxes = exaggeration > 1.0 ? 0.0 : options.near_boxes;
   o.box_width = options.box_width;
   o.min_boxes = options.min_boxes;
   o.nodes = options.nodes;
@@ -30,7 +31,7 @@ InterpolationOptions Interpolation(const TsneOptions& options) {
 // The gradient of KL(exaggeration * P || Q) with respect to the embedding, and Q's normaliser Z.
 double Gradient(const SparseAffinities& p, const Embedding& y, double exaggeration,
                 const TsneOptions& options, GridConvolutionCache& cache, Embedding& gradient) {
-  const KernelSums sums(y, Interpolation(options), options.threads, &cache);
+  const KernelSums sums(y, Interpolation(options, exaggeration), options.threads, &cache);
   const Sums4 s = sums.AtSources();
   const Eigen::Vector2d centre = sums.centre();
   const std::size_t n = static_cast<std::size_t>(p.n);

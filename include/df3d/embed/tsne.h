@@ -27,6 +27,9 @@ struct TsneOptions {
   double box_width = 1.0;
   int min_boxes = 50;
   int nodes = 3;
+  // After the exaggeration phase, the kernel's peak within this many boxes is summed exactly
+  // (the grid alone gets local structure wrong; 0: grid only).
+  double near_boxes = 2.0;
   std::uint64_t seed = 1;  // random initialisation when no initial embedding is given
   int threads = 0;         // 0 = every core
 };
