@@ -7,9 +7,11 @@
 
 #include "df3d/io/angles.h"
 #include "df3d/io/config_files.h"
+#include "df3d/io/points2d.h"
 #include "df3d/io/points3d.h"
 #include "df3d/synth/behaviour.h"
 #include "df3d/synth/fly.h"
+#include "df3d/synth/recording.h"
 #include "run_df3d.h"
 #include "testing.h"
 
@@ -93,6 +95,50 @@ TEST(AnglesAndEmbedCli, MapsExperimentsAndAppliesTheMap) {
   EXPECT_EQ(refused.code, 2);
   EXPECT_TRUE(Contains(refused.err, "is not a df3d embed folder")) << refused.err;
   EXPECT_TRUE(fs::exists(other / "keep.txt"));
+}
+
+// An experiment with 2D detections (df3d/pose2d/points2d.csv): the true projections of a fly.
+fs::path MakePoseExperiment(const fs::path& dir, synth::Behaviour behaviour, int frames, std::uint64_t seed) {
+  const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
+  const synth::Recording recording = synth::MakeRecording(setup, behaviour, frames, seed);
+  const synth::Truth2D& t = recording.truth;
+  std::vector<Detection2D> detections;
+  for (int f = 0; f < t.frames; ++f) {
+    for (int c = 0; c < t.cameras; ++c) {
+      for (int j = 0; j < t.joints; ++j) {
+        const std::size_t i = t.Index(f, c, j);
+        if (t.visible[i])
+          detections.push_back({f, setup.rig.cameras[c].id, j, t.pixel[i].x(), t.pixel[i].y(), 1.0});
+      }
+    }
+  }
+  fs::create_directories(dir / "df3d" / "pose2d");
+  WritePoints2D(dir / "df3d" / "pose2d" / "points2d.csv", detections, setup.skeleton);
+  return dir;
+}
+
+TEST(AnglesAndEmbedCli, EmbedsTwoDimensionalPosesOneStreamPerCamera) {
+  testing::TempDir dir;
+  const fs::path walk = MakePoseExperiment(dir.path() / "walk", synth::Behaviour::kForward, 200, 1);
+  const fs::path groom = MakePoseExperiment(dir.path() / "groom", synth::Behaviour::kGroom, 200, 2);
+  const fs::path map = dir.path() / "map2d";
+  const auto embed = RunDf3d(Args({"embed", walk.string(), groom.string(), "--features", "2d", "--cameras",
+                                   "1,2,5", "--out", map.string()}));
+  ASSERT_EQ(embed.code, 0) << embed.err;
+  // 2 experiments x 3 cameras x 200 frames, with a camera column.
+  EXPECT_EQ(Lines(map / "labels.csv"), 1201);
+  std::ifstream labels(map / "labels.csv");
+  std::string header;
+  std::getline(labels, header);
+  EXPECT_EQ(header, "experiment,frame,x,y,region,camera");
+  const auto missing = RunDf3d(Args({"embed", walk.string(), "--features", "2d", "--out", map.string()}));
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_TRUE(Contains(missing.err, "needs --cameras")) << missing.err;
+  const auto unknown =
+      RunDf3d(Args({"embed", walk.string(), "--features", "2d", "--cameras", "9", "--out", map.string()}));
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_TRUE(Contains(unknown.err, "camera 9 is not in rig")) << unknown.err;
+  EXPECT_EQ(Lines(map / "labels.csv"), 1201);  // the earlier map is still there
 }
 
 TEST(AnglesAndEmbedCli, BadInputIsNamedAndNothingIsLeft) {
