@@ -189,8 +189,8 @@ bool ParseArgs(int argc, char** argv, Args& args) {
 // Tells on stderr which stage of BuildMap starts, and when.
 EmbedProgress Progress(const std::string& name) {
   const Clock::time_point start = Clock::now();
-  return [name, start](const std::string& stage) {
-    std::fprintf(stderr, "[%s %6.1f s] %s\n", name.c_str(), Since(start), stage.c_str());
+  return [name, start](const std::string& stage, std::int64_t done, std::int64_t) {
+    if (done == 0) std::fprintf(stderr, "[%s %6.1f s] %s\n", name.c_str(), Since(start), stage.c_str());
   };
 }
 

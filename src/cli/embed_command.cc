@@ -23,6 +23,7 @@
 #include "df3d/io/points2d.h"
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
+#include "df3d/util/progress.h"
 
 namespace df3d::cli {
 namespace {
@@ -266,7 +267,22 @@ int RunEmbed(EmbedCommandOptions options, const GlobalOptions& global, std::ostr
       features.names = JointAngleNames();
     }
   }
-  const auto progress = [](const std::string& stage) { spdlog::info("embed: {}", stage); };
+  // A log line per stage, and a progress bar over the frames re-embedded.
+  std::unique_ptr<ProgressBar> bar;
+  std::int64_t shown = 0;
+  const auto progress = [&](const std::string& stage, std::int64_t done, std::int64_t total) {
+    if (done == 0) {
+      spdlog::info("embed: {}", stage);
+      if (stage == "re-embedding" && !global.quiet) {
+        ProgressOptions bar_options;
+        bar_options.line_interval_s = config.Double("progress.line_interval_s");
+        bar = std::make_unique<ProgressBar>("re-embedding", static_cast<std::size_t>(total), bar_options);
+      }
+      return;
+    }
+    if (bar) bar->Advance(static_cast<std::size_t>(done - shown));
+    shown = done;
+  };
   const EmbedResult result =
       apply ? ApplyMap(map, streams, embed, progress) : BuildMap(streams, embed, progress);
 

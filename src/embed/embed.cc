@@ -168,9 +168,18 @@ TrainingSet SampleTraining(const std::vector<std::vector<bool>>& has_data, std::
       const std::vector<int> region = CoarseRegions(TsneOf(x, quick, nullptr));
       std::map<int, std::vector<int>> members;
       for (int i = 0; i < samples; ++i) members[region[i]].push_back(i);
+      // Every behaviour gets min_per_region frames (or all it has), the rest of the budget goes
+      // in proportion to size; when the minimums alone exceed the budget, the budget is split
+      // evenly between the behaviours instead, so the training set stays near training_size.
+      int minimums = 0;
+      for (const auto& [r, m] : members)
+        minimums += std::min<int>(static_cast<int>(m.size()), options.min_per_region);
+      const int floor_take =
+          minimums > budget ? std::max(1, budget / static_cast<int>(members.size())) : options.min_per_region;
+      const int rest = std::max(0, budget - std::min(minimums, budget));
       for (const auto& [r, m] : members) {
-        const int share = static_cast<int>(std::llround(static_cast<double>(budget) * m.size() / samples));
-        const int take = std::min<int>(static_cast<int>(m.size()), std::max(share, options.min_per_region));
+        const int share = static_cast<int>(std::llround(static_cast<double>(rest) * m.size() / samples));
+        const int take = std::min(static_cast<int>(m.size()), floor_take + share);
         for (int i = 0; i < take; ++i) chosen.push_back(pool[m[i]]);  // the pool is shuffled
       }
     }
@@ -204,7 +213,9 @@ void Validate(const EmbedOptions& options) {
 
 // Re-embeds every frame with data that has no position yet, chunk by chunk.
 void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>>& has_data,
-               const EmbedOptions& options, SpectraSource& source, EmbedResult& result) {
+               const EmbedOptions& options, SpectraSource& source, const EmbedProgress& progress,
+               EmbedResult& result) {
+  std::int64_t done = result.report.training_frames;
   for (std::size_t s = 0; s < has_data.size(); ++s) {
     StreamPlacement& placement = result.placements[s];
     std::vector<int> rows;
@@ -219,6 +230,8 @@ void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>
       for (std::size_t i = begin; i < end; ++i) chunk.row(i - begin) = spectra.row(rows[i]);
       const Embedding placed = reembedder.Place(chunk);
       for (std::size_t i = begin; i < end; ++i) placement.positions.row(rows[i]) = placed.row(i - begin);
+      done += static_cast<std::int64_t>(end - begin);
+      if (progress) progress("re-embedding", done, result.report.frames);
     }
   }
 }
@@ -268,10 +281,10 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
                      const EmbedProgress& progress) {
   Validate(options);
   CheckStreams(streams, streams.empty() ? 0 : static_cast<int>(streams[0].traces.cols()));
-  const auto tell = [&](const char* stage) {
-    if (progress) progress(stage);
-  };
   EmbedResult result;
+  const auto tell = [&](const char* stage) {
+    if (progress) progress(stage, 0, result.report.frames);
+  };
   const std::vector<std::vector<bool>> has_data = FramesWithData(streams, result);
   if (result.report.frames < 10) {
     ThrowInputError(
@@ -312,7 +325,7 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
   reembed.threads = options.threads;
   const Reembedder reembedder(map.training, map.training_positions, reembed);
   const double wavelets_before = source.seconds();
-  PlaceRest(reembedder, has_data, options, source, result);
+  PlaceRest(reembedder, has_data, options, source, progress, result);
   result.report.seconds_reembed = Since(start) - (source.seconds() - wavelets_before);
   result.report.seconds_wavelets = source.seconds();
 
@@ -346,13 +359,13 @@ EmbedResult ApplyMap(const BehaviourMap& map, const std::vector<FeatureStream>& 
   const std::vector<std::vector<bool>> has_data = FramesWithData(streams, result);
   SpectraSource source(streams, map.wavelet, options.threads);
   const auto start = Clock::now();
-  if (progress) progress("re-embedding");
+  if (progress) progress("re-embedding", 0, result.report.frames);
   ReembedOptions reembed;
   reembed.perplexity = map.perplexity;
   reembed.neighbours = static_cast<int>(std::floor(3.0 * map.perplexity));
   reembed.threads = options.threads;
   const Reembedder reembedder(map.training, map.training_positions, reembed);
-  PlaceRest(reembedder, has_data, options, source, result);
+  PlaceRest(reembedder, has_data, options, source, progress, result);
   result.report.seconds_reembed = Since(start) - source.seconds();
   result.report.seconds_wavelets = source.seconds();
   result.report.regions = map.regions.maxCoeff();

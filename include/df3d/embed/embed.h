@@ -74,8 +74,9 @@ struct EmbedResult {
   EmbedReport report;
 };
 
-// `progress(stage)` is told which stage starts ("wavelets", "sampling", "t-SNE", ...).
-using EmbedProgress = std::function<void(const std::string&)>;
+// `progress(stage, done, total)`: a stage starts ("sampling", "t-SNE", "re-embedding", "density")
+// with done = 0, and the re-embedding tells how many of `total` frames are placed as it goes.
+using EmbedProgress = std::function<void(const std::string& stage, std::int64_t done, std::int64_t total)>;
 
 // A new map from `streams` (all with the same number of features). Throws InputError for no
 // streams, mismatched features, fewer frames with data than t-SNE needs (10), or bad options.
