@@ -3,12 +3,12 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -138,7 +138,9 @@ std::string Number(double v) { return std::isnan(v) ? "NaN" : fmt::format("{:.6g
 // A CSV field: quoted when it holds a comma or a quote.
 std::string CsvQuote(const std::string& text) {
   if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  return "\"" + std::regex_replace(text, std::regex("\""), "\"\"") + "\"";
+  std::string quoted = "\"";
+  for (const char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
 }
 
 void WriteOutputs(const fs::path& dir, const std::vector<FeatureStream>& streams, const EmbedResult& result,
@@ -191,7 +193,10 @@ void WriteOutputs(const fs::path& dir, const std::vector<FeatureStream>& streams
   for (const auto& [group, points] : group_points) {
     Embedding y(static_cast<Eigen::Index>(points.size()), 2);
     for (std::size_t i = 0; i < points.size(); ++i) y.row(i) = points[i].transpose();
-    const std::string safe = std::regex_replace(group, std::regex("[^A-Za-z0-9_.-]"), "_");
+    std::string safe = group;  // a file name: anything but letters, digits and _.- becomes _
+    for (char& c : safe) {
+      if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '.' && c != '-') c = '_';
+    }
     WriteDensityImage(dir / ("group_" + safe + ".png"), PointDensity(y, map.frame, options.density),
                       map.regions);
   }

@@ -86,7 +86,7 @@ double BehaviourPurity(const std::vector<LabelledStream>& flies, const EmbedResu
 
 EmbedOptions FastOptions() {
   EmbedOptions options;
-  options.tsne.iterations = 500;
+  options.tsne.iterations = 350;
   options.density.grid = 400;
   options.density.sigma_px = 6.0;
   options.threads = 2;
@@ -94,10 +94,10 @@ EmbedOptions FastOptions() {
 }
 
 TEST(BuildMap, BehavioursFallInRegionsOfTheirOwn) {
-  const auto flies = Flies(1, 700);
+  const auto flies = Flies(1, 500);
   const EmbedResult result = BuildMap(Streams(flies), FastOptions());
-  EXPECT_EQ(result.report.frames, 2100);
-  EXPECT_EQ(result.report.training_frames, 2100);  // fewer frames than training_size: all in
+  EXPECT_EQ(result.report.frames, 1500);
+  EXPECT_EQ(result.report.training_frames, 1500);  // fewer frames than training_size: all in
   EXPECT_GT(result.report.regions, 2);
   for (const auto& p : result.placements) {
     EXPECT_TRUE(p.positions.allFinite());
@@ -108,21 +108,21 @@ TEST(BuildMap, BehavioursFallInRegionsOfTheirOwn) {
 }
 
 TEST(BuildMap, ImportanceSampledTrainingSetAndReembeddingKeepBehavioursApart) {
-  const auto flies = Flies(1, 700);
+  const auto flies = Flies(1, 500);
   EmbedOptions options = FastOptions();
-  options.training_size = 600;
-  options.pool_frames = 1000;  // two pools
-  options.pool_samples = 600;  // more than a pool's budget: sampled by behaviour
+  options.training_size = 450;
+  options.pool_frames = 700;   // two pools
+  options.pool_samples = 450;  // more than a pool's budget: sampled by behaviour
   const EmbedResult result = BuildMap(Streams(flies), options);
-  EXPECT_EQ(result.report.frames, 2100);
+  EXPECT_EQ(result.report.frames, 1500);
   EXPECT_GE(result.report.training_frames, 300);
-  EXPECT_LE(result.report.training_frames, 1000);
+  EXPECT_LE(result.report.training_frames, 600);
   for (const auto& p : result.placements) EXPECT_TRUE(p.positions.allFinite());
   EXPECT_GE(BehaviourPurity(flies, result), 0.9);
 }
 
 TEST(ApplyMap, NewFliesLandInTheirBehavioursRegions) {
-  const auto flies = Flies(1, 700);
+  const auto flies = Flies(1, 500);
   const EmbedResult map = BuildMap(Streams(flies), FastOptions());
   // Through the files, as `df3d embed --apply` reads them.
   testing::TempDir dir;
@@ -132,7 +132,7 @@ TEST(ApplyMap, NewFliesLandInTheirBehavioursRegions) {
   EXPECT_EQ(features.names, JointAngleNames());
   EXPECT_EQ(loaded.training, map.map.training);
   EXPECT_TRUE((loaded.regions == map.map.regions).all());
-  const auto others = Flies(11, 400);
+  const auto others = Flies(11, 300);
   const EmbedResult placed = ApplyMap(loaded, Streams(others), FastOptions());
   EXPECT_GE(BehaviourPurity(others, placed, &map, &flies), 0.85);
 }

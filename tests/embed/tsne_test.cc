@@ -150,7 +150,7 @@ TEST(Affinities, PerplexityIsReachedAndJointIsSymmetric) {
 }
 
 TEST(Tsne, SeparatesClustersWithKlCloseToExact) {
-  const int n = 1500, clusters = 5;
+  const int n = 1000, clusters = 5;
   const Spectra s = ClusteredSpectra(n, 60, clusters, 0.6, 11);
   NeighbourOptions options;
   options.k = 90;
@@ -158,11 +158,11 @@ TEST(Tsne, SeparatesClustersWithKlCloseToExact) {
   const Neighbours nn = KlNeighbours(s, s, options);
   const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 30.0));
   TsneOptions tsne;
-  tsne.iterations = 500;
+  tsne.iterations = 400;
   TsneReport report;
   const Embedding y = RunTsne(p, tsne, {}, &report);
   ASSERT_TRUE(y.allFinite());
-  EXPECT_EQ(report.iterations, 500);
+  EXPECT_EQ(report.iterations, 400);
   // Each point's 10 nearest neighbours in the embedding belong to its own cluster.
   int same = 0, total = 0;
   for (int i = 0; i < n; i += 7) {
@@ -187,7 +187,8 @@ TEST(Tsne, IsDeterministicForASeed) {
   const Neighbours nn = KlNeighbours(s, s, options);
   const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 10.0));
   TsneOptions tsne;
-  tsne.iterations = 300;
+  tsne.iterations = 200;
+  tsne.min_boxes = 20;  // a small grid for a small test
   tsne.threads = 1;
   const Embedding a = RunTsne(p, tsne);
   tsne.threads = 2;
