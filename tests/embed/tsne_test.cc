@@ -70,6 +70,20 @@ SumErrors InterpolationErrors(double sd) {
           std::abs(z - z_direct) / z_direct};
 }
 
+// Each row's k nearest other rows by KL divergence.
+Neighbours SelfNeighbours(const Spectra& s, int k) {
+  NeighbourOptions options;
+  options.k = k;
+  options.exclude_self = true;
+  return KlNeighbours(s, s, options);
+}
+
+// t-SNE's joint P of `s` over k neighbours at `perplexity`.
+SparseAffinities JointP(const Spectra& s, int k, double perplexity) {
+  const Neighbours nn = SelfNeighbours(s, k);
+  return JointAffinities(nn, ConditionalAffinities(nn, perplexity));
+}
+
 TEST(KernelSums, InterpolationMatchesDirectSums) {
   // A compact cloud (boxes of 0.4 units): close to exact.
   const SumErrors compact = InterpolationErrors(3.0);
@@ -97,10 +111,7 @@ TEST(KernelSums, OffGridQueriesAreSummedDirectly) {
 
 TEST(KlNeighbours, MatchesDirectDivergencesInBits) {
   const Spectra s = ClusteredSpectra(300, 40, 3, 0.5, 5);
-  NeighbourOptions options;
-  options.k = 10;
-  options.exclude_self = true;
-  const Neighbours nn = KlNeighbours(s, s, options);
+  const Neighbours nn = SelfNeighbours(s, 10);
   ASSERT_EQ(nn.index.rows(), 300);
   ASSERT_EQ(nn.index.cols(), 10);
   for (int i = 0; i < 300; i += 29) {
@@ -122,10 +133,7 @@ TEST(KlNeighbours, MatchesDirectDivergencesInBits) {
 
 TEST(Affinities, PerplexityIsReachedAndJointIsSymmetric) {
   const Spectra s = ClusteredSpectra(400, 30, 4, 0.8, 7);
-  NeighbourOptions options;
-  options.k = 45;
-  options.exclude_self = true;
-  const Neighbours nn = KlNeighbours(s, s, options);
+  const Neighbours nn = SelfNeighbours(s, 45);
   const auto conditional = ConditionalAffinities(nn, 15.0);
   for (Eigen::Index i = 0; i < conditional.rows(); ++i) {
     const Eigen::ArrayXd p = conditional.row(i).transpose().array();
@@ -152,11 +160,7 @@ TEST(Affinities, PerplexityIsReachedAndJointIsSymmetric) {
 TEST(Tsne, SeparatesClustersWithKlCloseToExact) {
   const int n = 1000, clusters = 5;
   const Spectra s = ClusteredSpectra(n, 60, clusters, 0.6, 11);
-  NeighbourOptions options;
-  options.k = 90;
-  options.exclude_self = true;
-  const Neighbours nn = KlNeighbours(s, s, options);
-  const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 30.0));
+  const SparseAffinities p = JointP(s, 90, 30.0);
   TsneOptions tsne;
   tsne.iterations = 400;
   TsneReport report;
@@ -181,11 +185,7 @@ TEST(Tsne, SeparatesClustersWithKlCloseToExact) {
 
 TEST(Tsne, IsDeterministicForASeed) {
   const Spectra s = ClusteredSpectra(200, 20, 2, 0.5, 13);
-  NeighbourOptions options;
-  options.k = 30;
-  options.exclude_self = true;
-  const Neighbours nn = KlNeighbours(s, s, options);
-  const SparseAffinities p = JointAffinities(nn, ConditionalAffinities(nn, 10.0));
+  const SparseAffinities p = JointP(s, 30, 10.0);
   TsneOptions tsne;
   tsne.iterations = 200;
   tsne.min_boxes = 20;  // a small grid for a small test
@@ -201,13 +201,9 @@ TEST(Reembedder, PlacesNewFramesAmongTheirOwnCluster) {
   const int clusters = 4;
   const Spectra all = ClusteredSpectra(1400, 50, clusters, 0.6, 17);
   const Spectra training = all.topRows(1000), held_out = all.bottomRows(400);
-  NeighbourOptions options;
-  options.k = 90;
-  options.exclude_self = true;
-  const Neighbours nn = KlNeighbours(training, training, options);
   TsneOptions tsne;
   tsne.iterations = 400;
-  const Embedding map = RunTsne(JointAffinities(nn, ConditionalAffinities(nn, 30.0)), tsne);
+  const Embedding map = RunTsne(JointP(training, 90, 30.0), tsne);
   ReembedOptions reembed;
   reembed.perplexity = 30.0;
   reembed.neighbours = 90;
