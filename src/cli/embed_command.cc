@@ -278,7 +278,7 @@ int RunEmbed(EmbedCommandOptions options, const GlobalOptions& global, std::ostr
   const auto progress = [&](const std::string& stage, std::int64_t done, std::int64_t total) {
     if (done == 0) {
       spdlog::info("embed: {}", stage);
-      if (stage == "re-embedding" && !global.quiet) {
+      if (stage == "re-embedding" && total > 0 && !global.quiet) {
         ProgressOptions bar_options;
         bar_options.line_interval_s = config.Double("progress.line_interval_s");
         bar = std::make_unique<ProgressBar>("re-embedding", static_cast<std::size_t>(total), bar_options);

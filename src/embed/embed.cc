@@ -215,7 +215,8 @@ void Validate(const EmbedOptions& options) {
 void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>>& has_data,
                const EmbedOptions& options, SpectraSource& source, const EmbedProgress& progress,
                EmbedResult& result) {
-  std::int64_t done = result.report.training_frames;
+  const std::int64_t total = result.report.frames - result.report.training_frames;
+  std::int64_t done = 0;
   for (std::size_t s = 0; s < has_data.size(); ++s) {
     StreamPlacement& placement = result.placements[s];
     std::vector<int> rows;
@@ -231,7 +232,7 @@ void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>
       const Embedding placed = reembedder.Place(chunk);
       for (std::size_t i = begin; i < end; ++i) placement.positions.row(rows[i]) = placed.row(i - begin);
       done += static_cast<std::int64_t>(end - begin);
-      if (progress) progress("re-embedding", done, result.report.frames);
+      if (progress) progress("re-embedding", done, total);
     }
   }
 }
@@ -318,7 +319,7 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
   result.report.seconds_tsne = Since(start);
 
   start = Clock::now();
-  tell("re-embedding");
+  if (progress) progress("re-embedding", 0, result.report.frames - result.report.training_frames);
   ReembedOptions reembed;
   reembed.perplexity = options.perplexity;
   reembed.neighbours = static_cast<int>(std::floor(3.0 * options.perplexity));

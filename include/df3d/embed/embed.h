@@ -75,7 +75,8 @@ struct EmbedResult {
 };
 
 // `progress(stage, done, total)`: a stage starts ("sampling", "t-SNE", "re-embedding", "density")
-// with done = 0, and the re-embedding tells how many of `total` frames are placed as it goes.
+// with done = 0, and the re-embedding tells how many of the `total` frames it places (those not in
+// the training set) are placed as it goes.
 using EmbedProgress = std::function<void(const std::string& stage, std::int64_t done, std::int64_t total)>;
 
 // A new map from `streams` (all with the same number of features). Throws InputError for no
