@@ -296,10 +296,16 @@ int RunEmbed(EmbedCommandOptions options, const GlobalOptions& global, std::ostr
   folder.Commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const EmbedReport& r = result.report;
-  out << fmt::format(
-      "{} frames of {} experiment{}{} on {} regions ({} training frames, t-SNE KL {:.3f}) in {:.1f} s\n",
-      r.frames, options.experiments.size(), options.experiments.size() == 1 ? "" : "s",
-      two_d ? " (2D poses)" : "", r.regions, r.training_frames, r.kl_divergence, seconds);
+  const std::string what =
+      fmt::format("{} frames of {} experiment{}{}", r.frames, options.experiments.size(),
+                  options.experiments.size() == 1 ? "" : "s", two_d ? " (2D poses)" : "");
+  if (apply) {
+    out << fmt::format("{} placed on the map of {} ({} regions) in {:.1f} s\n", what, options.apply,
+                       r.regions, seconds);
+  } else {
+    out << fmt::format("{} on {} regions ({} training frames, t-SNE KL {:.3f}) in {:.1f} s\n", what,
+                       r.regions, r.training_frames, r.kl_divergence, seconds);
+  }
   if (r.frames_without_data > 0) out << r.frames_without_data << " frames without any data (region 0)\n";
   out << "wrote " << out_dir.string() << "\n";
   return kExitOk;
