@@ -233,7 +233,7 @@ int main(int argc, char** argv) {
   const EmbedOptions defaults;
   Spectra x;  // the first n frames' spectra, trial after trial
   for (std::size_t s = 0; s < streams.size() && static_cast<int>(s) * kFrames < n; ++s) {
-    const Spectra spectra = StreamSpectra(streams[s], defaults.wavelet, args.threads, nullptr);
+    const Spectra spectra = StreamSpectra(streams[s], defaults.wavelet, args.threads);
     if (x.size() == 0) x.resize(n, spectra.cols());
     const int first = static_cast<int>(s) * kFrames, rows = std::min<int>(kFrames, n - first);
     x.middleRows(first, rows) = spectra.topRows(rows);

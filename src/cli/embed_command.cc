@@ -133,16 +133,6 @@ EmbedOptions OptionsFromConfig(const Config& config) {
   return o;
 }
 
-std::string Number(double v) { return std::isnan(v) ? "NaN" : fmt::format("{:.6g}", v); }
-
-// A CSV field: quoted when it holds a comma or a quote.
-std::string CsvQuote(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string quoted = "\"";
-  for (const char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return quoted + "\"";
-}
-
 void WriteOutputs(const fs::path& dir, const std::vector<FeatureStream>& streams, const EmbedResult& result,
                   const EmbedOptions& options, bool two_d, bool write_map, const MapFeatures& features) {
   // embedding.npy and labels.csv: every frame of every stream, in order.
@@ -161,8 +151,8 @@ void WriteOutputs(const fs::path& dir, const std::vector<FeatureStream>& streams
       const double x = p.positions(r, 0), y = p.positions(r, 1);
       embedding.push_back(x);
       embedding.push_back(y);
-      labels << CsvQuote(streams[s].experiment) << ',' << streams[s].fnum[r] << ',' << Number(x) << ','
-             << Number(y) << ',' << p.regions[r];
+      labels << CsvField(streams[s].experiment) << ',' << streams[s].fnum[r] << ',' << FormatDouble(x) << ','
+             << FormatDouble(y) << ',' << p.regions[r];
       if (two_d) labels << ',' << streams[s].camera;
       labels << '\n';
       if (p.regions[r] > 0) {
@@ -183,7 +173,7 @@ void WriteOutputs(const fs::path& dir, const std::vector<FeatureStream>& streams
       total += n;
       if (n > best) best = n, dominant = g;
     }
-    regions << region << ',' << total << ',' << experiments[region].size() << ',' << CsvQuote(dominant) << ','
+    regions << region << ',' << total << ',' << experiments[region].size() << ',' << CsvField(dominant) << ','
             << fmt::format("{:.4f}", static_cast<double>(best) / total) << '\n';
   }
   WriteTextFileAtomically(dir / "regions.csv", regions.str());

@@ -28,7 +28,12 @@ void NormaliseRows(Spectra& spectra) {
   }
 }
 
-Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options) {
+Spectra LogSpectra(const Spectra& spectra, double floor) {
+  return spectra.cwiseMax(static_cast<float>(floor)).array().log().matrix();
+}
+
+Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options,
+                        const Spectra* log_references) {
   if (queries.cols() != references.cols()) {
     ThrowInputError("spectra of {} values cannot be compared with spectra of {}", queries.cols(),
                     references.cols());
@@ -39,7 +44,9 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
     ThrowInputError("need at least {} reference frames for neighbours, got {}", options.exclude_self ? 2 : 1,
                     m);
   // KL(a || b) = sum a log a - sum a log b: the second term for all pairs is one matrix product.
-  const Spectra log_ref = references.cwiseMax(static_cast<float>(options.floor)).array().log().matrix();
+  const Spectra computed = log_references ? Spectra() : LogSpectra(references, options.floor);
+  const Spectra& log_ref = log_references ? *log_references : computed;
+  DF3D_CHECK(log_ref.rows() == m && log_ref.cols() == references.cols());
   Eigen::VectorXd self(queries.rows());
   for (Eigen::Index i = 0; i < queries.rows(); ++i) {
     double acc = 0.0;

@@ -101,7 +101,7 @@ class SpectraSource {
       : streams_(streams), wavelet_(wavelet), threads_(threads) {}
   Spectra Of(int stream) {
     const auto start = Clock::now();
-    Spectra s = StreamSpectra(streams_[stream], wavelet_, threads_, nullptr);
+    Spectra s = StreamSpectra(streams_[stream], wavelet_, threads_);
     seconds_ += Since(start);
     return s;
   }
@@ -211,6 +211,16 @@ void Validate(const EmbedOptions& options) {
   }
 }
 
+// Places frames on the map of `training` at its t-SNE's perplexity.
+Reembedder MakeReembedder(const Spectra& training, const Embedding& positions, double perplexity,
+                          int threads) {
+  ReembedOptions reembed;
+  reembed.perplexity = perplexity;
+  reembed.neighbours = static_cast<int>(std::floor(3.0 * perplexity));
+  reembed.threads = threads;
+  return Reembedder(training, positions, reembed);
+}
+
 // Re-embeds every frame with data that has no position yet, chunk by chunk.
 void PlaceRest(const Reembedder& reembedder, const std::vector<std::vector<bool>>& has_data,
                const EmbedOptions& options, SpectraSource& source, const EmbedProgress& progress,
@@ -266,14 +276,8 @@ std::vector<std::vector<bool>> FramesWithData(const std::vector<FeatureStream>& 
 
 }  // namespace
 
-Spectra StreamSpectra(const FeatureStream& stream, const WaveletOptions& wavelet, int threads,
-                      std::vector<bool>* has_data) {
+Spectra StreamSpectra(const FeatureStream& stream, const WaveletOptions& wavelet, int threads) {
   Spectra spectra = WaveletSpectra(stream.traces, stream.fps, wavelet, threads);
-  if (has_data) {
-    has_data->assign(stream.traces.rows(), false);
-    for (Eigen::Index r = 0; r < stream.traces.rows(); ++r)
-      (*has_data)[r] = stream.traces.row(r).isFinite().any();
-  }
   NormaliseRows(spectra);
   return spectra;
 }
@@ -320,11 +324,8 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
 
   start = Clock::now();
   if (progress) progress("re-embedding", 0, result.report.frames - result.report.training_frames);
-  ReembedOptions reembed;
-  reembed.perplexity = options.perplexity;
-  reembed.neighbours = static_cast<int>(std::floor(3.0 * options.perplexity));
-  reembed.threads = options.threads;
-  const Reembedder reembedder(map.training, map.training_positions, reembed);
+  const Reembedder reembedder =
+      MakeReembedder(map.training, map.training_positions, options.perplexity, options.threads);
   const double wavelets_before = source.seconds();
   PlaceRest(reembedder, has_data, options, source, progress, result);
   result.report.seconds_reembed = Since(start) - (source.seconds() - wavelets_before);
@@ -361,11 +362,8 @@ EmbedResult ApplyMap(const BehaviourMap& map, const std::vector<FeatureStream>& 
   SpectraSource source(streams, map.wavelet, options.threads);
   const auto start = Clock::now();
   if (progress) progress("re-embedding", 0, result.report.frames);
-  ReembedOptions reembed;
-  reembed.perplexity = map.perplexity;
-  reembed.neighbours = static_cast<int>(std::floor(3.0 * map.perplexity));
-  reembed.threads = options.threads;
-  const Reembedder reembedder(map.training, map.training_positions, reembed);
+  const Reembedder reembedder =
+      MakeReembedder(map.training, map.training_positions, map.perplexity, options.threads);
   PlaceRest(reembedder, has_data, options, source, progress, result);
   result.report.seconds_reembed = Since(start) - source.seconds();
   result.report.seconds_wavelets = source.seconds();

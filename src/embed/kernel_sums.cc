@@ -63,34 +63,9 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   lo_x_ = -0.5 * boxes_x_ * box_;
   lo_y_ = -0.5 * boxes_y_ * box_;
 
-  // The short-range part reaches one box; sources are bucketed in cells of that size.
+  // The short-range part reaches near_boxes boxes; without it there is no cell list to build.
   near_ = std::max(options.near_boxes, 0.0) * box_;
-  const double cell_size = near_ > 0.0 ? near_ : box_;
-  cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / cell_size)));
-  cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / cell_size)));
-  const auto cell_of = [&](double u, double v) {
-    const int cx = std::clamp(static_cast<int>(std::floor((u - lo_x_) / cell_size)), 0, cells_x_ - 1);
-    const int cy = std::clamp(static_cast<int>(std::floor((v - lo_y_) / cell_size)), 0, cells_y_ - 1);
-    return cy * cells_x_ + cx;
-  };
-  cell_start_.assign(static_cast<std::size_t>(cells_x_) * cells_y_ + 1, 0);
-  std::vector<int> cell(sources_.rows());
-  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    cell[i] = cell_of(sources_(i, 0), sources_(i, 1));
-    ++cell_start_[cell[i] + 1];
-  }
-  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
-  cell_source_.resize(sources_.rows());
-  {
-    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (Eigen::Index i = 0; i < sources_.rows(); ++i) cell_source_[fill[cell[i]]++] = static_cast<int>(i);
-  }
-  cell_x_.resize(sources_.rows());
-  cell_y_.resize(sources_.rows());
-  for (std::size_t k = 0; k < cell_source_.size(); ++k) {
-    cell_x_[k] = sources_(cell_source_[k], 0);
-    cell_y_[k] = sources_(cell_source_[k], 1);
-  }
+  if (near_ > 0.0) BuildCells();
 
   // Spread the four charges of every source onto the nodes.
   std::vector<std::vector<double>> charge(4, std::vector<double>(static_cast<std::size_t>(nx_) * ny_, 0.0));
@@ -125,6 +100,31 @@ KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
   LagrangeWeights(fx - s.box_x, options_.nodes, s.wx);
   LagrangeWeights(fy - s.box_y, options_.nodes, s.wy);
   return s;
+}
+
+// Sources bucketed in cells of the short range's size, their coordinates stored cell by cell.
+void KernelSums::BuildCells() {
+  cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / near_)));
+  cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / near_)));
+  cell_start_.assign(static_cast<std::size_t>(cells_x_) * cells_y_ + 1, 0);
+  std::vector<int> cell(sources_.rows());
+  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
+    const int cx =
+        std::clamp(static_cast<int>(std::floor((sources_(i, 0) - lo_x_) / near_)), 0, cells_x_ - 1);
+    const int cy =
+        std::clamp(static_cast<int>(std::floor((sources_(i, 1) - lo_y_) / near_)), 0, cells_y_ - 1);
+    cell[i] = cy * cells_x_ + cx;
+    ++cell_start_[cell[i] + 1];
+  }
+  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+  std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+  cell_x_.resize(sources_.rows());
+  cell_y_.resize(sources_.rows());
+  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
+    const int k = fill[cell[i]]++;
+    cell_x_[k] = sources_(i, 0);
+    cell_y_[k] = sources_(i, 1);
+  }
 }
 
 double KernelSums::Far(double d2) const {

@@ -6,10 +6,10 @@
 //
 // The kernel's sharp peak is what interpolation on a grid of 1/3-unit nodes gets wrong, and what
 // fixes t-SNE's local structure. So the kernel is split, as Ewald sums split the Coulomb
-// potential: on the grid goes a smooth kernel, equal to K2 beyond one box and a quadratic in
-// |a - b|^2 inside it (matching K2's value, slope and curvature at the box size), and the
-// difference, nonzero only within one box, is summed exactly over the neighbours found in a
-// cell list. Private to the embed module.
+// potential: on the grid goes a smooth kernel, equal to K2 beyond a radius r (near_boxes boxes) and
+// a quadratic in |a - b|^2 inside it (matching K2's value, slope and curvature at r), and the
+// difference, nonzero only within r, is summed exactly over the neighbours found in a cell list.
+// Private to the embed module.
 #pragma once
 
 #include <Eigen/Core>
@@ -54,6 +54,7 @@ class KernelSums {
   // The exact short-range part at (u, v) (grid coordinates), added to `acc`.
   void AddNear(double u, double v, double* acc) const;
   double Far(double d2) const;
+  void BuildCells();
 
   InterpolationOptions options_;
   Points2 sources_;  // relative to centre_
@@ -67,9 +68,8 @@ class KernelSums {
   // The short-range split: radius, and sources sorted by cell of that size.
   double near_ = 1.0;
   int cells_x_ = 0, cells_y_ = 0;
-  std::vector<int> cell_start_;          // cells + 1 offsets into cell_source_
-  std::vector<int> cell_source_;         // source indices, cell by cell
-  std::vector<double> cell_x_, cell_y_;  // their coordinates, in the same order (contiguous)
+  std::vector<int> cell_start_;          // cells + 1 offsets into cell_x_, cell_y_
+  std::vector<double> cell_x_, cell_y_;  // the sources' coordinates, cell by cell (contiguous)
 };
 
 }  // namespace df3d

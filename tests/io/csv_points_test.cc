@@ -5,6 +5,7 @@
 
 #include "df3d/io/angles.h"
 #include "df3d/io/config_files.h"
+#include "df3d/io/csv.h"
 #include "df3d/io/points2d.h"
 #include "df3d/io/points3d.h"
 #include "df3d/util/atomic_file.h"
@@ -87,6 +88,19 @@ TEST(Points2D, ExtraColumnsAndQuotedFieldsAreAccepted) {
   const auto rows = ReadPoints2D(dir / "p.csv", Fly().skeleton);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(Fly().skeleton.joint_name(rows[0].joint), "LH_tarsus_tip");
+}
+
+TEST(Csv, FieldsWithCommasAndQuotesReadBackAsWritten) {
+  const std::vector<std::string> texts = {"plain", "data/MDN, fly 1", "say \"hi\"", ""};
+  EXPECT_EQ(CsvField("plain"), "plain");
+  EXPECT_EQ(CsvField("a,b"), "\"a,b\"");
+  std::string line;
+  for (const std::string& t : texts) line += (line.empty() ? "" : ",") + CsvField(t);
+  testing::TempDir dir;
+  testing::WriteFile(dir / "t.csv", "a,b,c,d\n" + line + "\n");
+  CsvReader csv(dir / "t.csv");
+  ASSERT_TRUE(csv.Next());
+  for (int c = 0; c < 4; ++c) EXPECT_EQ(csv.Field(c), texts[c]);
 }
 
 TEST(Points3D, RoundTripKeepsNaNAndTheAniposeHeader) {

@@ -30,10 +30,16 @@ struct NeighbourOptions {
 // sums to 0 (a frame without data) becomes uniform.
 void NormaliseRows(Spectra& spectra);
 
+// log(max(spectra, floor)): what KlNeighbours needs of the references. A caller that compares
+// many batches of queries with the same references computes it once.
+Spectra LogSpectra(const Spectra& spectra, double floor);
+
 // D(i, j) = KL(query_i || reference_j) in bits, for a block of queries against every reference;
 // the k smallest per query, computed blockwise (one matrix product per block) so memory stays
 // O(block x references). k is clamped to the number of references (minus one with exclude_self).
-Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options);
+// `log_references`, if given, is LogSpectra(references, options.floor).
+Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options,
+                        const Spectra* log_references = nullptr);
 
 // Conditional probabilities p(j|i) proportional to exp(-beta_i d_ij^2) over each row's neighbours,
 // beta_i found by bisection so that the row's perplexity (exp of its entropy, in nats) equals

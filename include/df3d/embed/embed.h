@@ -88,8 +88,7 @@ EmbedResult BuildMap(const std::vector<FeatureStream>& streams, const EmbedOptio
 EmbedResult ApplyMap(const BehaviourMap& map, const std::vector<FeatureStream>& streams,
                      const EmbedOptions& options, const EmbedProgress& progress = {});
 
-// Wavelet spectra of a stream with rows normalised to 1, and which frames have any data.
-Spectra StreamSpectra(const FeatureStream& stream, const WaveletOptions& wavelet, int threads,
-                      std::vector<bool>* has_data);
+// Wavelet spectra of a stream with rows normalised to 1.
+Spectra StreamSpectra(const FeatureStream& stream, const WaveletOptions& wavelet, int threads);
 
 }  // namespace df3d

@@ -32,6 +32,7 @@ class Reembedder {
  private:
   struct Field;
   Spectra training_;
+  Spectra log_training_;  // LogSpectra(training_): the same for every batch placed
   Embedding map_;
   ReembedOptions options_;
   std::unique_ptr<Field> field_;  // the training frames' kernel sums, interpolated

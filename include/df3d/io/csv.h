@@ -51,4 +51,8 @@ class CsvReader {
 // a missing value.
 std::string FormatDouble(double value);
 
+// A text as one CSV field: double-quoted (quotes doubled) when it holds a comma or a quote, as
+// CsvReader reads it back (a field cannot hold a line break).
+std::string CsvField(const std::string& text);
+
 }  // namespace df3d
