@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <map>
 
 #include "df3d/embed/joint_angles.h"
@@ -84,6 +85,35 @@ double BehaviourPurity(const std::vector<LabelledStream>& flies, const EmbedResu
   return static_cast<double>(right) / total;
 }
 
+// Every stream here is one fly doing one behaviour, so a region's behaviour could be right only
+// because the region holds one fly. What must hold across flies: the nearest frame of *another*
+// fly (every 5th frame checked) does the same behaviour.
+double CrossFlyAgreement(const std::vector<LabelledStream>& flies, const EmbedResult& result) {
+  int same = 0, total = 0;
+  for (std::size_t s = 0; s < flies.size(); ++s) {
+    const Embedding& mine = result.placements[s].positions;
+    for (Eigen::Index r = 0; r < mine.rows(); r += 5, ++total) {
+      double best = std::numeric_limits<double>::infinity();
+      std::size_t nearest = s;
+      for (std::size_t o = 0; o < flies.size(); ++o) {
+        if (o == s) continue;
+        const double d =
+            (result.placements[o].positions.rowwise() - mine.row(r)).rowwise().squaredNorm().minCoeff();
+        if (d < best) best = d, nearest = o;
+      }
+      same += flies[nearest].behaviour == flies[s].behaviour;
+    }
+  }
+  return static_cast<double>(same) / total;
+}
+
+// Two flies per behaviour.
+std::vector<LabelledStream> TwoFliesEach(int frames) {
+  std::vector<LabelledStream> flies = Flies(1, frames);
+  for (auto& f : Flies(11, frames)) flies.push_back(f);
+  return flies;
+}
+
 EmbedOptions FastOptions() {
   EmbedOptions options;
   options.tsne.iterations = 350;
@@ -94,24 +124,27 @@ EmbedOptions FastOptions() {
 }
 
 TEST(BuildMap, BehavioursFallInRegionsOfTheirOwn) {
-  const auto flies = Flies(1, 500);
+  const auto flies = TwoFliesEach(300);
   const EmbedResult result = BuildMap(Streams(flies), FastOptions());
-  EXPECT_EQ(result.report.frames, 1500);
-  EXPECT_EQ(result.report.training_frames, 1500);  // fewer frames than training_size: all in
+  EXPECT_EQ(result.report.frames, 1800);
+  EXPECT_EQ(result.report.training_frames, 1800);  // fewer frames than training_size: all in
   EXPECT_GT(result.report.regions, 2);
   for (const auto& p : result.placements) {
     EXPECT_TRUE(p.positions.allFinite());
     for (const int r : p.regions) ASSERT_GE(r, 1);
   }
   EXPECT_GE(BehaviourPurity(flies, result), 0.9);
+  // Chance is 0.2 (one other fly of five does the same); measured 0.58: the map keeps flies apart
+  // within a behaviour (their step frequencies differ), see the note.
+  EXPECT_GE(CrossFlyAgreement(flies, result), 0.4);
   EXPECT_LT(result.report.kl_divergence, 3.0);
 }
 
 TEST(BuildMap, ImportanceSampledTrainingSetAndReembeddingKeepBehavioursApart) {
-  const auto flies = Flies(1, 500);
+  const auto flies = TwoFliesEach(250);
   EmbedOptions options = FastOptions();
   options.training_size = 450;
-  options.pool_frames = 700;   // two pools
+  options.pool_frames = 700;   // two pools of three flies
   options.pool_samples = 450;  // more than a pool's budget: sampled by behaviour
   const EmbedResult result = BuildMap(Streams(flies), options);
   EXPECT_EQ(result.report.frames, 1500);
@@ -119,6 +152,7 @@ TEST(BuildMap, ImportanceSampledTrainingSetAndReembeddingKeepBehavioursApart) {
   EXPECT_LE(result.report.training_frames, 600);
   for (const auto& p : result.placements) EXPECT_TRUE(p.positions.allFinite());
   EXPECT_GE(BehaviourPurity(flies, result), 0.9);
+  EXPECT_GE(CrossFlyAgreement(flies, result), 0.4);  // chance 0.2; measured 0.83
 }
 
 TEST(ApplyMap, NewFliesLandInTheirBehavioursRegions) {
