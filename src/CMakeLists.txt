@@ -84,10 +84,11 @@ add_library(df3d_report STATIC report/figures.cc report/html.cc report/plot.cc r
 target_link_libraries(df3d_report PUBLIC df3d_io df3d_embed opencv_core
   PRIVATE df3d_warnings spdlog::spdlog nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs opencv_videoio)
 
-# --- exchange: other tools' files (DeepLabCut, SLEAP, Anipose) ---------------------
+# --- exchange: other tools' files (DeepLabCut, SLEAP, Anipose, NWB) ----------------
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET GLOBAL hdf5)
-add_library(df3d_exchange STATIC exchange/dlc.cc exchange/exchange.cc exchange/sleap.cc)
-target_link_libraries(df3d_exchange PUBLIC df3d_io PRIVATE df3d_warnings PkgConfig::HDF5)
+add_library(df3d_exchange STATIC exchange/dlc.cc exchange/exchange.cc exchange/h5_writer.cc exchange/nwb.cc
+  exchange/nwb_session.cc exchange/sleap.cc)
+target_link_libraries(df3d_exchange PUBLIC df3d_io PRIVATE df3d_warnings PkgConfig::HDF5 nlohmann_json::nlohmann_json)
 
 # --- pipeline: the stage runner behind `df3d run` ---------------------------------
 add_library(df3d_pipeline STATIC pipeline/experiments.cc pipeline/forked.cc pipeline/lock.cc pipeline/runner.cc

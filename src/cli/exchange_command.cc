@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "df3d/exchange/dlc.h"
 #include "df3d/exchange/exchange.h"
+#include "df3d/exchange/nwb.h"
 #include "df3d/exchange/sleap.h"
 #include "df3d/io/config_files.h"
 #include "df3d/io/experiment.h"
@@ -53,9 +54,6 @@ int RunExport(const ExportOptions& options, const GlobalOptions& global, std::os
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   if (options.format == "deepfly3d") return RunDeepFly3dExport(experiment, options.out);
-  if (options.format == "nwb") {
-    ThrowInputError("--format nwb: NWB export is not available yet; export anipose or dlc files instead");
-  }
   const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
   const fs::path dir =
       options.out.empty() ? experiment / "df3d" / "export" / options.format : fs::path(options.out);
@@ -66,8 +64,10 @@ int RunExport(const ExportOptions& options, const GlobalOptions& global, std::os
     written = exchange::ExportAnipose(experiment, dir, trial, setup);
   } else if (options.format == "dlc") {
     written = exchange::ExportDlc(experiment, dir, setup);
+  } else if (options.format == "nwb") {
+    written = {exchange::ExportNwb(experiment, dir, trial, setup)};
   } else {
-    ThrowInputError("--format {}: expected anipose, dlc or deepfly3d", options.format);
+    ThrowInputError("--format {}: expected anipose, dlc, nwb or deepfly3d", options.format);
   }
   for (const fs::path& file : written) out << "wrote " << file.string() << "\n";
   return kExitOk;
@@ -148,8 +148,9 @@ Command AddExportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   CLI::App* command = app.add_subcommand(
       "export",
       "Write an experiment's results for other tools: anipose (pose-3d, angles, calibration), dlc (one "
-      "DeepLabCut CSV per camera), deepfly3d (DeepFly3D's result pickle, for df3dPostProcessing)");
-  command->add_option("--format", options->format, "anipose, dlc or deepfly3d")->required();
+      "DeepLabCut CSV per camera), nwb (Neurodata Without Borders with ndx-pose: 3D and 2D pose, "
+      "joint angles), deepfly3d (DeepFly3D's result pickle, for df3dPostProcessing)");
+  command->add_option("--format", options->format, "anipose, dlc, nwb or deepfly3d")->required();
   command->add_option("experiment", options->experiment, "Experiment folder")->required();
   command->add_option("--out", options->out,
                       "Folder (file for deepfly3d) to write; default df3d/export/<format>/");

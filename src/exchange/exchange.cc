@@ -11,7 +11,6 @@
 #include "df3d/io/csv.h"
 #include "df3d/io/manifest.h"
 #include "df3d/io/npy.h"
-#include "df3d/io/points3d.h"
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
 
@@ -49,16 +48,27 @@ void WriteImportedPose2d(const fs::path& experiment, std::vector<Detection2D> de
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
+Points3D ReadResultPoints3D(const fs::path& experiment, const Skeleton& skeleton) {
+  const fs::path path = experiment / "df3d" / "pose3d" / "points3d.csv";
+  if (!fs::exists(path)) ThrowInputError("{}: no such file (run `df3d correct` first)", path.string());
+  return ReadPoints3D(path, skeleton);
+}
+
+fs::path BestPoints2dPath(const fs::path& experiment) {
+  for (const char* candidate : {"pose3d/points2d_corrected.csv", "pose2d/points2d.csv"}) {
+    const fs::path path = experiment / "df3d" / candidate;
+    if (fs::exists(path)) return path;
+  }
+  return {};
+}
+
 std::vector<fs::path> ExportAnipose(const fs::path& experiment, const fs::path& out, const std::string& trial,
                                     const RigSetup& setup) {
   const fs::path dir = experiment / "df3d";
-  const fs::path points_path = dir / "pose3d" / "points3d.csv",
-                 calibration = dir / "calibration" / "calibration.toml";
-  if (!fs::exists(points_path))
-    ThrowInputError("{}: no such file (run `df3d correct` first)", points_path.string());
+  const fs::path calibration = dir / "calibration" / "calibration.toml";
+  const Points3D points = ReadResultPoints3D(experiment, setup.skeleton);
   if (!fs::exists(calibration))
     ThrowInputError("{}: no such file (run `df3d calibrate` first)", calibration.string());
-  const Points3D points = ReadPoints3D(points_path, setup.skeleton);
   std::vector<fs::path> written;
   fs::create_directories(out / "pose-3d");
   const fs::path pose = out / "pose-3d" / (trial + ".csv");
@@ -94,10 +104,8 @@ std::vector<fs::path> ExportAnipose(const fs::path& experiment, const fs::path& 
 }
 
 std::vector<fs::path> ExportDlc(const fs::path& experiment, const fs::path& out, const RigSetup& setup) {
-  fs::path source = experiment / "df3d" / "pose3d" / "points2d_corrected.csv";
-  if (!fs::exists(source)) source = experiment / "df3d" / "pose2d" / "points2d.csv";
-  if (!fs::exists(source))
-    ThrowInputError("{}: no 2D detections (run `df3d pose2d` first)", experiment.string());
+  const fs::path source = BestPoints2dPath(experiment);
+  if (source.empty()) ThrowInputError("{}: no 2D detections (run `df3d pose2d` first)", experiment.string());
   Points2DReadOptions read;
   read.rig = &setup.rig;
   const std::vector<Detection2D> detections = ReadPoints2D(source, setup.skeleton, read);

@@ -7,26 +7,11 @@
 #include <string>
 
 #include "df3d/util/error.h"
+#include "h5_handle.h"
 
 namespace df3d::exchange {
 namespace fs = std::filesystem;
 namespace {
-
-// Closes an HDF5 handle with its own close function.
-class Handle {
- public:
-  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  hid_t get() const { return id_; }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
 
 struct Dataset {
   std::vector<hsize_t> shape;
@@ -39,8 +24,8 @@ Dataset Read(hid_t file, const char* name, const fs::path& path, bool strings) {
     ThrowInputError("{}: no dataset '{}' (is it a SLEAP analysis file? sleap-convert --format analysis)",
                     path.string(), name);
   }
-  const Handle dataset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
-  const Handle space(H5Dget_space(dataset.get()), H5Sclose);
+  const H5Handle dataset(H5Dopen2(file, name, H5P_DEFAULT), H5Dclose);
+  const H5Handle space(H5Dget_space(dataset.get()), H5Sclose);
   Dataset d;
   d.shape.resize(static_cast<std::size_t>(std::max(0, H5Sget_simple_extent_ndims(space.get()))));
   H5Sget_simple_extent_dims(space.get(), d.shape.data(), nullptr);
@@ -54,7 +39,7 @@ Dataset Read(hid_t file, const char* name, const fs::path& path, bool strings) {
     }
     return d;
   }
-  const Handle type(H5Dget_type(dataset.get()), H5Tclose);
+  const H5Handle type(H5Dget_type(dataset.get()), H5Tclose);
   if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) > 0) {
     ThrowInputError("{}: dataset '{}': expected fixed-length strings", path.string(), name);
   }
@@ -77,7 +62,7 @@ std::vector<Detection2D> ReadSleapAnalysis(const fs::path& path, int camera, con
                                            int track) {
   if (!fs::exists(path)) ThrowInputError("{}: no such file", path.string());
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported here, not printed by HDF5
-  const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  const H5Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (file.get() < 0) ThrowInputError("{}: not an HDF5 file", path.string());
   const Dataset names = Read(file.get(), "node_names", path, true);
   const Dataset tracks = Read(file.get(), "tracks", path, false);

@@ -94,10 +94,9 @@ StageStatus CheckStage(const Manifest& manifest, std::string_view stage, const f
   return {StageState::kDone, ""};
 }
 
-std::string UtcTimestamp() {
-  const std::time_t now = std::time(nullptr);
+std::string UtcTimestamp(std::time_t time) {
   std::tm tm{};
-  gmtime_r(&now, &tm);
+  gmtime_r(&time, &tm);
   char text[32];
   std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
   return text;

@@ -38,6 +38,15 @@ void EnsureParentExists(const fs::path& path) {
   if (ec) ThrowInputError("cannot create folder {}: {}", parent.string(), ec.message());
 }
 
+// Moves a complete `temporary` to `path` and makes both durable.
+void RenameIntoPlace(const fs::path& temporary, const fs::path& path) {
+  FsyncPath(temporary, false);
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec) ThrowInputError("cannot rename {} to {}: {}", temporary.string(), path.string(), ec.message());
+  FsyncPath(path.parent_path().empty() ? fs::path(".") : path.parent_path(), true);
+}
+
 }  // namespace
 
 AtomicFile::AtomicFile(fs::path path) : path_(std::move(path)) {
@@ -64,12 +73,7 @@ void AtomicFile::Commit() {
     ThrowInputError("writing {} failed (disk full or not writable); the previous file, if any, is intact",
                     path_.string());
   }
-  FsyncPath(temporary_path_, false);
-  std::error_code ec;
-  fs::rename(temporary_path_, path_, ec);
-  if (ec)
-    ThrowInputError("cannot rename {} to {}: {}", temporary_path_.string(), path_.string(), ec.message());
-  FsyncPath(path_.parent_path().empty() ? fs::path(".") : path_.parent_path(), true);
+  RenameIntoPlace(temporary_path_, path_);
   committed_ = true;
 }
 
@@ -77,6 +81,20 @@ void WriteFileAtomically(const fs::path& path, const std::function<void(std::ost
   AtomicFile file(path);
   write(file.stream());
   file.Commit();
+}
+
+void WritePathAtomically(const fs::path& path, const std::function<void(const fs::path& temporary)>& write) {
+  EnsureParentExists(path);
+  const fs::path temporary = TemporarySibling(path);
+  try {
+    write(temporary);
+    if (!fs::exists(temporary)) ThrowInputError("writing {} failed: nothing was written", path.string());
+    RenameIntoPlace(temporary, path);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw;
+  }
 }
 
 void WriteTextFileAtomically(const fs::path& path, const std::string& contents) {

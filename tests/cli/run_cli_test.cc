@@ -189,7 +189,15 @@ TEST(RunCli, ExportsForOtherToolsAndImportsTheirDetections) {
       "d[6]['R'].shape==(3,3)\" " +
       (dir / "r.pkl").string();
   EXPECT_EQ(std::system(check.c_str()), 0) << "DeepFly3D's layout";
-  EXPECT_EQ(RunDf3d({"-q", "export", "--format", "nwb", e.string()}).code, 2);
+  const auto nwb = RunDf3d({"-q", "export", "--format", "nwb", e.string()});
+  ASSERT_EQ(nwb.code, 0) << nwb.err;
+  EXPECT_TRUE(Contains(nwb.out, "fly.nwb")) << nwb.out;
+  EXPECT_TRUE(fs::exists(e / "df3d/export/nwb/fly.nwb"));
+  fs::create_directories(dir / "unrun");
+  const auto unrun = RunDf3d({"-q", "export", "--format", "nwb", (dir / "unrun").string()});
+  EXPECT_EQ(unrun.code, 2);
+  EXPECT_TRUE(Contains(unrun.err, "points3d.csv: no such file")) << unrun.err;
+  EXPECT_FALSE(fs::exists(dir / "unrun/df3d/export/nwb/unrun.nwb"));
 
   // DeepLabCut's files of this experiment, imported into another: df3d takes it from there.
   ASSERT_EQ(RunDf3d({"-q", "export", "--format", "dlc", e.string(), "--out", (dir / "dlc").string()}).code,

@@ -14,6 +14,7 @@
 #include "df3d/io/points3d.h"
 #include "df3d/util/error.h"
 #include "fly_rig.h"
+#include "input_error.h"
 #include "testing.h"
 
 namespace df3d::exchange {
@@ -30,15 +31,6 @@ std::vector<Detection2D> SomeDetections(int camera, int frames) {
     }
   }
   return d;
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Dlc, CsvRoundTripAndCameraFromTheName) {
@@ -64,12 +56,12 @@ TEST(Dlc, BadFilesAreNamed) {
   testing::TempDir dir;
   testing::WriteFile(dir / "a.csv",
                      "scorer,me,me,me\nbodyparts,thorax,thorax,thorax\ncoords,x,y,likelihood\n0,1,2,0.9\n");
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadDlcCsv(dir / "a.csv", 0, testing::FlyRig().skeleton);
             }).find("a.csv: body part 'thorax' is not a joint of skeleton"),
             std::string::npos);
   testing::WriteFile(dir / "b.csv", "frame,camera\n0,1\n");
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadDlcCsv(dir / "b.csv", 0, testing::FlyRig().skeleton);
             }).find("expected DeepLabCut's header"),
             std::string::npos);
@@ -78,17 +70,19 @@ TEST(Dlc, BadFilesAreNamed) {
       "scorer,me,me,me,me,me,me\nindividuals,fly1,fly1,fly1,fly2,fly2,fly2\n"
       "bodyparts,RF_body_coxa,RF_body_coxa,RF_body_coxa,RF_body_coxa,RF_body_coxa,RF_body_coxa\n"
       "coords,x,y,likelihood,x,y,likelihood\n0,1,2,0.9,3,4,0.8\n");
-  EXPECT_NE(ErrorOf([&] { ReadDlcCsv(dir / "c.csv", 0, testing::FlyRig().skeleton); }).find("2 individuals"),
+  EXPECT_NE(testing::InputErrorOf([&] {
+              ReadDlcCsv(dir / "c.csv", 0, testing::FlyRig().skeleton);
+            }).find("2 individuals"),
             std::string::npos);
   testing::WriteFile(
       dir / "d.csv",
       "scorer,me,me,me\nbodyparts,RF_body_coxa,RF_body_coxa,RF_body_coxa\ncoords,x,y,likelihood\n"
       "0,1,2,0.9\n1,one,2,0.9\n");
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadDlcCsv(dir / "d.csv", 0, testing::FlyRig().skeleton);
             }).find("d.csv:5: x of 'RF_body_coxa' is 'one'"),
             std::string::npos)
-      << ErrorOf([&] { ReadDlcCsv(dir / "d.csv", 0, testing::FlyRig().skeleton); });
+      << testing::InputErrorOf([&] { ReadDlcCsv(dir / "d.csv", 0, testing::FlyRig().skeleton); });
 }
 
 // A SLEAP analysis file as SLEAP writes it: arrays transposed, names as fixed-length strings.
@@ -149,17 +143,17 @@ TEST(Sleap, ReadsTheTransposedTracksOfOneTrack) {
   const auto second = ReadSleapAnalysis(dir / "cam2.analysis.h5", 2, testing::FlyRig().skeleton, 1);
   ASSERT_EQ(second.size(), 5u);
   EXPECT_DOUBLE_EQ(second[0].x, 1000);
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadSleapAnalysis(dir / "cam2.analysis.h5", 2, testing::FlyRig().skeleton, 2);
             }).find("no track 2 (2 tracks)"),
             std::string::npos);
   WriteSleap(dir / "other.h5", {"thorax", "R_antenna"}, 1, 1, std::vector<double>(4, 1.0), {1, 1});
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadSleapAnalysis(dir / "other.h5", 0, testing::FlyRig().skeleton);
             }).find("node 'thorax'"),
             std::string::npos);
   testing::WriteFile(dir / "not.h5", "text");
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               ReadSleapAnalysis(dir / "not.h5", 0, testing::FlyRig().skeleton);
             }).find("not an HDF5 file"),
             std::string::npos);
@@ -176,7 +170,7 @@ TEST(Import, DetectionsBecomeThePose2dStage) {
   EXPECT_TRUE(fs::exists(e / "df3d/pose2d/points2d.csv"));
   EXPECT_TRUE(fs::exists(e / "df3d/manifest.json"));
   detections.push_back({8, 0, 0, 1, 1, 1});
-  EXPECT_NE(ErrorOf([&] {
+  EXPECT_NE(testing::InputErrorOf([&] {
               WriteImportedPose2d(e, detections, 8, testing::FlyRig(), {}, "dlc");
             }).find("camera 0 has frame 8, the experiment has frames 0..7"),
             std::string::npos);

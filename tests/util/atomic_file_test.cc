@@ -43,6 +43,24 @@ TEST(AtomicFile, AFailedWriteLeavesTheOldFileIntact) {
   EXPECT_EQ(CountEntries(dir.path()), 1);
 }
 
+TEST(WritePathAtomically, TheWriterMakesTheFileAndAFailureLeavesTheOldOne) {
+  testing::TempDir dir;
+  const fs::path path = dir / "out.h5";
+  testing::WriteFile(path, "old");
+  EXPECT_THROW(WritePathAtomically(path,
+                                   [](const fs::path& temporary) {
+                                     testing::WriteFile(temporary, "half of it");
+                                     throw InputError("disk full");
+                                   }),
+               InputError);
+  EXPECT_EQ(ReadTextFile(path), "old");
+  EXPECT_EQ(CountEntries(dir.path()), 1) << "the temporary is removed";
+  EXPECT_THROW(WritePathAtomically(path, [](const fs::path&) {}), InputError) << "nothing was written";
+  WritePathAtomically(path, [](const fs::path& temporary) { testing::WriteFile(temporary, "new"); });
+  EXPECT_EQ(ReadTextFile(path), "new");
+  EXPECT_EQ(CountEntries(dir.path()), 1);
+}
+
 TEST(AtomicFile, UnwritableFolderIsAnInputError) {
   testing::TempDir dir;
   testing::WriteFile(dir / "file", "x");

@@ -8,6 +8,7 @@
 
 #include "df3d/io/config_files.h"
 #include "df3d/io/points2d.h"
+#include "df3d/io/points3d.h"
 
 namespace df3d::exchange {
 
@@ -18,6 +19,13 @@ namespace df3d::exchange {
 void WriteImportedPose2d(const std::filesystem::path& experiment, std::vector<Detection2D> detections,
                          int frames, const RigSetup& setup, const std::vector<std::string>& sources,
                          const std::string& format);
+
+// <experiment>/df3d/pose3d/points3d.csv; InputError naming it when it is missing.
+Points3D ReadResultPoints3D(const std::filesystem::path& experiment, const Skeleton& skeleton);
+
+// The experiment's best 2D detections: df3d/pose3d/points2d_corrected.csv, else
+// df3d/pose2d/points2d.csv; empty if it has neither.
+std::filesystem::path BestPoints2dPath(const std::filesystem::path& experiment);
 
 // Anipose's project layout in `out`: pose-3d/<trial>.csv (per joint _x,_y,_z,_error,_ncams,_score,
 // then M_00..M_22 and center_0..2 of an identity alignment, then fnum), angles/<trial>.csv and

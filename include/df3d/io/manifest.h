@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <ctime>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -67,8 +68,8 @@ struct StageStatus {
 StageStatus CheckStage(const Manifest& manifest, std::string_view stage,
                        const std::filesystem::path& experiment);
 
-// The current time as ISO 8601 in UTC ("2026-12-14T02:03:04Z").
-std::string UtcTimestamp();
+// A time (by default now) as ISO 8601 in UTC ("2026-12-14T02:03:04Z").
+std::string UtcTimestamp(std::time_t time = std::time(nullptr));
 
 // Records a finished stage in <experiment>/df3d/manifest.json (loaded, updated, saved
 // atomically): its inputs (relative paths, fingerprinted now), parameters, outputs, df3d's

@@ -36,6 +36,12 @@ class AtomicFile {
 // Writes `path` atomically with `write`, which fills the stream.
 void WriteFileAtomically(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
 
+// Writes `path` atomically with `write`, which creates the file itself at the temporary name it
+// is given (for libraries that open their own files, such as HDF5). If `write` throws, the
+// temporary is removed and `path` stays as it was.
+void WritePathAtomically(const std::filesystem::path& path,
+                         const std::function<void(const std::filesystem::path& temporary)>& write);
+
 // Writes `contents` to `path` atomically.
 void WriteTextFileAtomically(const std::filesystem::path& path, const std::string& contents);
 
