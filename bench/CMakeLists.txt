@@ -18,3 +18,6 @@ if(DF3D_WITH_TORCH)
   add_executable(df3d_pose2d_bench pose2d_bench.cc)
   target_link_libraries(df3d_pose2d_bench PRIVATE df3d_pose2d df3d_warnings fmt::fmt)
 endif()
+
+add_executable(df3d_capture_bench capture_bench.cc)
+target_link_libraries(df3d_capture_bench PRIVATE df3d_capture df3d_warnings fmt::fmt)

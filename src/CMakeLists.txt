@@ -90,6 +90,15 @@ add_library(df3d_exchange STATIC exchange/dlc.cc exchange/exchange.cc exchange/h
   exchange/nwb_session.cc exchange/sleap.cc)
 target_link_libraries(df3d_exchange PUBLIC df3d_io PRIVATE df3d_warnings PkgConfig::HDF5 nlohmann_json::nlohmann_json)
 
+# --- capture: Aravis cameras, the trigger Arduino, the frame writer --------------
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+add_library(df3d_capture STATIC capture/arduino.cc capture/aravis_camera.cc capture/avi_writer.cc capture/capture.cc
+  capture/frame_sync.cc capture/frame_writer.cc capture/protocol.cc)
+target_include_directories(df3d_capture PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/capture)
+target_link_libraries(df3d_capture PUBLIC df3d_io
+  PRIVATE df3d_warnings PkgConfig::ARAVIS spdlog::spdlog nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus
+          opencv_imgcodecs)
+
 # --- pipeline: the stage runner behind `df3d run` ---------------------------------
 add_library(df3d_pipeline STATIC pipeline/experiments.cc pipeline/forked.cc pipeline/lock.cc pipeline/runner.cc
   pipeline/summary.cc)
@@ -99,8 +108,8 @@ target_link_libraries(df3d_pipeline PUBLIC df3d_io PRIVATE df3d_warnings spdlog:
 add_library(df3d_cli STATIC cli/calibrate_command.cc cli/cli.cc cli/config_command.cc cli/correct_command.cc
   cli/info_command.cc cli/synth_command.cc cli/triangulate_command.cc cli/version.cc
   cli/angles_command.cc cli/embed_command.cc cli/report_command.cc cli/run_command.cc
-  cli/exchange_command.cc)
-target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_correct df3d_embed df3d_exchange df3d_pipeline df3d_report df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog
+  cli/exchange_command.cc cli/capture_command.cc)
+target_link_libraries(df3d_cli PUBLIC df3d_io PRIVATE df3d_calibrate df3d_capture df3d_correct df3d_embed df3d_exchange df3d_pipeline df3d_report df3d_synth df3d_warnings CLI11::CLI11 spdlog::spdlog
   nlohmann_json::nlohmann_json)
 if(DF3D_WITH_TORCH)
   target_sources(df3d_cli PRIVATE cli/pose2d_command.cc cli/train_command.cc)

@@ -67,3 +67,13 @@ target_compile_definitions(cli_run_cli_test PRIVATE DF3D_EXECUTABLE="$<TARGET_FI
 add_dependencies(cli_run_cli_test df3d)
 df3d_test(exchange exchange LIBS df3d_exchange PkgConfig::HDF5)
 df3d_test(exchange nwb LIBS df3d_exchange df3d_embed PkgConfig::HDF5)
+
+df3d_test(capture frame_sync LIBS df3d_capture)
+df3d_test(capture avi_writer LIBS df3d_capture opencv_imgcodecs opencv_imgproc opencv_videoio)
+target_include_directories(capture_avi_writer_test PRIVATE ${CMAKE_SOURCE_DIR}/src/capture)
+df3d_test(capture frame_writer LIBS df3d_capture opencv_imgcodecs opencv_videoio)
+df3d_test(capture arduino LIBS df3d_capture)
+df3d_test(capture capture LIBS df3d_capture nlohmann_json::nlohmann_json opencv_videoio)
+df3d_test(cli capture_cli LIBS df3d_cli nlohmann_json::nlohmann_json)
+add_test(NAME capture.gv_cameras COMMAND ${CMAKE_SOURCE_DIR}/tests/capture/gv_cameras_test.sh $<TARGET_FILE:df3d>)
+set_tests_properties(capture.gv_cameras PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

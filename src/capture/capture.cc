@@ -207,7 +207,11 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
   }
   const std::string started_at = UtcNow();
   const auto start = Clock::now();
-  for (auto& device : devices) device->StartAcquisition();
+  try {
+    for (auto& device : devices) device->StartAcquisition();
+  } catch (const InputError& e) {
+    failure.Set(e.what());
+  }
   std::vector<std::thread> threads;
   std::atomic<int> cameras_done{0};
   for (CameraLoop& loop : loops) {
@@ -221,12 +225,22 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
   const auto interrupted = [&] { return options.interrupt != nullptr && options.interrupt->load(); };
   try {
     if (options.trigger == "software") {
-      for (std::int64_t k = 0; k < plan.frames && !failure.stop() && !interrupted(); ++k) {
-        std::this_thread::sleep_until(start +
-                                      std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(static_cast<double>(k) * period_s)));
-        for (auto& device : devices) device->SoftwareTrigger();
+      // One thread per camera, so that a camera that hangs does not hold back the others' triggers.
+      std::vector<std::thread> triggers;
+      for (auto& device : devices) {
+        triggers.emplace_back([&, camera = device.get()] {
+          try {
+            for (std::int64_t k = 0; k < plan.frames && !failure.stop() && !interrupted(); ++k) {
+              const std::chrono::duration<double> at(static_cast<double>(k) * period_s);
+              std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(at));
+              camera->SoftwareTrigger();
+            }
+          } catch (const InputError& e) {
+            failure.Set(e.what());
+          }
+        });
       }
+      for (std::thread& thread : triggers) thread.join();
       pulses = plan.frames;
     } else if (options.trigger == "arduino") {
       arduino->Start(rig.fps, plan.frames, plan.led_on, plan.led_off);
@@ -333,8 +347,14 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
          {"last_timestamp_ns", written[i].timestamps_ns.empty() ? 0 : written[i].timestamps_ns.back()}});
   }
   json["cameras"] = camera_list;
-  WriteFramesCsv(experiment / "capture_frames.csv", written);
-  WriteTextFileAtomically(experiment / "capture.json", json.dump(2) + "\n");
+  try {
+    WriteTextFileAtomically(experiment / "capture.json", json.dump(2) + "\n");
+    WriteFramesCsv(experiment / "capture_frames.csv", written);
+  } catch (const InputError& e) {
+    // On a full disk the recording's own error says more; keep both.
+    if (!result.error) throw;
+    result.error = *result.error + "; and " + e.what();
+  }
   return result;
 }
 

@@ -56,7 +56,8 @@ int Main(int argc, const char* const* argv, std::ostream& out, std::ostream& err
       AddCorrectCommand(app, global, out),   AddConfigCommand(app, global, out),
       AddAnglesCommand(app, global, out),    AddEmbedCommand(app, global, out),
       AddReportCommand(app, global, out),    AddRunCommand(app, global, out),
-      AddExportCommand(app, global, out),    AddImportCommand(app, global, out)};
+      AddExportCommand(app, global, out),    AddImportCommand(app, global, out),
+      AddCaptureCommand(app, global, out)};
 #ifdef DF3D_WITH_TORCH
   commands.push_back(AddPose2dCommand(app, global, out));
   commands.push_back(AddTrainCommand(app, global, out));

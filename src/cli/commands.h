@@ -47,6 +47,7 @@ Command AddReportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
 Command AddRunCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddExportCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 Command AddImportCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
+Command AddCaptureCommand(CLI::App& app, const GlobalOptions& global, std::ostream& out);
 
 // The stages of `df3d run`: each runs its command on an experiment with the default flags, in
 // the experiment's own folders; `out` gets the command's report.
