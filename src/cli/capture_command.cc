@@ -22,6 +22,31 @@ namespace fs = std::filesystem;
 std::atomic<bool> g_interrupted{false};  // NOLINT: process-wide by nature (signal handling)
 void Interrupt(int) { g_interrupted.store(true); }
 
+// Exit code after Ctrl-C, as a shell reports a process ended by SIGINT.
+constexpr int kExitInterrupted = 130;
+
+// While it lives, SIGINT and SIGTERM end the recording in progress instead of the process.
+class SignalGuard {
+ public:
+  SignalGuard() {
+    g_interrupted = false;
+    struct sigaction action {};
+    action.sa_handler = Interrupt;
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
 struct CaptureCommandOptions {
   std::string out;
   std::string trigger;
@@ -71,6 +96,10 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
   if (o.list) return ListDevices(out, o.fake > 0);
   if (o.out.empty()) ThrowInputError("df3d capture: --out DIR is required");
   if (o.duration_s < 0) ThrowInputError("--duration {}: expected seconds > 0", o.duration_s);
+  if (o.duration_s > 0 && !o.protocol.empty()) {
+    ThrowInputError(
+        "--duration and --protocol: give one (a single trial of --duration seconds, or the protocol)");
+  }
   const std::string rig_name = config.String("experiment.rig");
   const RigSetup setup = LoadRigSetup(rig_name);
   capture::CaptureOptions options = MakeCaptureOptions(config, o);
@@ -101,19 +130,17 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
         options.trigger);
   }
 
-  g_interrupted = false;
-  struct sigaction action {};
-  action.sa_handler = Interrupt;
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &action, &old_int);
-  sigaction(SIGTERM, &action, &old_term);
+  const SignalGuard signals;
   bool all_complete = true;
   const double fps = setup.rig.fps;
   const auto start = std::chrono::steady_clock::now();
-  for (int t = 0; t < protocol.trials && !g_interrupted; ++t) {
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                              std::chrono::duration<double>(t * protocol.trial_interval_s)));
+  for (int t = 0; t < protocol.trials; ++t) {
+    // Waits for the trial's start, answering Ctrl-C at once.
+    const auto begin = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   std::chrono::duration<double>(t * protocol.trial_interval_s));
+    while (!g_interrupted && std::chrono::steady_clock::now() < begin) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
     if (g_interrupted) break;
     capture::TrialPlan plan;
     plan.frames = std::llround(protocol.duration_s() * fps);
@@ -130,15 +157,14 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
     out << fmt::format("{}: {} cameras x {} frames, {} dropped, {:.1f} s, {:.0f} MB/s{}\n",
                        folders[t].string(), r.cameras.size(), r.expected_frames, dropped, r.seconds,
                        r.megabytes_per_s, r.complete ? "" : " - INCOMPLETE");
-    if (r.error) {
-      sigaction(SIGINT, &old_int, nullptr);
-      sigaction(SIGTERM, &old_term, nullptr);
-      ThrowInputError("{}: {}", folders[t].string(), *r.error);
-    }
+    if (g_interrupted) break;
+    if (r.error) ThrowInputError("{}: {}", folders[t].string(), *r.error);
     all_complete = all_complete && r.complete;
   }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
+  if (g_interrupted) {
+    spdlog::error("interrupted: the trial in progress was ended and kept (capture.json: complete = false)");
+    return kExitInterrupted;
+  }
   if (!all_complete) {
     ThrowInputError("{}: frames were dropped (capture.json lists them per camera); the trial is incomplete",
                     out_dir.string());
