@@ -77,3 +77,5 @@ df3d_test(capture capture LIBS df3d_capture nlohmann_json::nlohmann_json opencv_
 df3d_test(cli capture_cli LIBS df3d_cli nlohmann_json::nlohmann_json)
 add_test(NAME capture.gv_cameras COMMAND ${CMAKE_SOURCE_DIR}/tests/capture/gv_cameras_test.sh $<TARGET_FILE:df3d>)
 set_tests_properties(capture.gv_cameras PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+add_test(NAME capture.arduino_sketch COMMAND ${CMAKE_SOURCE_DIR}/tests/capture/arduino_sketch_test.sh $<TARGET_FILE:df3d>)
+set_tests_properties(capture.arduino_sketch PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -11,6 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtomlplusplus-dev
   libfftw3-dev libgtest-dev libgmock-dev
   python3-scipy python3-sklearn python3-skimage python3-pandas python3-toml python3-h5py libhdf5-dev
+  gcc-avr avr-libc arduino-core-avr simavr libsimavr-dev libelf-dev
   ffmpeg bc time
 )
 
