@@ -27,7 +27,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 cc -O2 -o "$work/simulate" "$tools/simulate_sketch.c" $(pkg-config --cflags --libs simavr simavrparts) -lpthread -lutil \
   || fail "the simulator does not build"
 
-"$work/simulate" "$work/sketch/df3d_trigger.elf" "$work/edges.csv" > "$work/sim.out" 2> "$work/sim.err" &
+"$work/simulate" "$work/sketch/df3d_trigger.elf" "$work/edges.csv" 60 > "$work/sim.out" 2> "$work/sim.err" &
 sim_pid=$!
 for _ in $(seq 50); do grep -q '^pty: ' "$work/sim.out" && break; sleep 0.1; done
 pty=$(sed -n 's/^pty: //p' "$work/sim.out")

@@ -1,8 +1,9 @@
 // Runs the trigger sketch's firmware in simavr (an ATmega328P at 16 MHz, in real time), with its
 // serial port on a pseudo-terminal, so that `df3d capture --port <pty>` talks to the real
 // firmware without a board. On SIGTERM or SIGINT it writes every edge of the trigger pin (9 =
-// PB1) and the LED pin (10 = PB2) to EDGES_FILE as "pin,level,microseconds" lines.
-//   simulate_sketch FIRMWARE.elf EDGES_FILE     (prints "pty: <path>")
+// PB1) and the LED pin (10 = PB2) to EDGES_FILE as "pin,level,microseconds" lines; it stops by
+// itself after MAX_SECONDS (default 600).
+//   simulate_sketch FIRMWARE.elf EDGES_FILE [MAX_SECONDS]     (prints "pty: <path>")
 // Build: cc simulate_sketch.c $(pkg-config --cflags --libs simavr simavrparts) -lpthread -lutil
 #include <signal.h>
 #include <stdio.h>
@@ -50,10 +51,11 @@ static double WallSeconds(void) {
 }
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    fprintf(stderr, "usage: %s FIRMWARE.elf EDGES_FILE\n", argv[0]);
+  if (argc != 3 && argc != 4) {
+    fprintf(stderr, "usage: %s FIRMWARE.elf EDGES_FILE [MAX_SECONDS]\n", argv[0]);
     return 2;
   }
+  const double max_seconds = argc == 4 ? atof(argv[3]) : 600.0;
   elf_firmware_t firmware;
   memset(&firmware, 0, sizeof firmware);
   if (elf_read_firmware(argv[1], &firmware) != 0) {
@@ -76,11 +78,17 @@ int main(int argc, char** argv) {
   avr_irq_register_notify(avr_io_getirq(g_avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 2), OnPin, (void*)(intptr_t)10);
   signal(SIGTERM, OnStop);
   signal(SIGINT, OnStop);
+  // A parent may have blocked them (the mask is inherited): take them in regardless.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  sigprocmask(SIG_UNBLOCK, &stop_signals, NULL);
 
   // Run, holding simulated time to the wall clock (checked every simulated millisecond).
   const double start = WallSeconds();
   avr_cycle_count_t next_check = 0;
-  while (!g_stop) {
+  while (!g_stop && (double)g_avr->cycle / 16e6 < max_seconds) {
     const int state = avr_run(g_avr);
     if (state == cpu_Done || state == cpu_Crashed) break;
     if (g_avr->cycle >= next_check) {
@@ -93,6 +101,6 @@ int main(int argc, char** argv) {
   if (out == NULL) return 1;
   for (int i = 0; i < g_count; ++i) fprintf(out, "%d,%d,%.1f\n", g_edges[i].pin, g_edges[i].level, g_edges[i].us);
   fclose(out);
-  uart_pty_stop(&uart);
+  // Not uart_pty_stop(): its thread may wait on a pty nobody holds any more; the process ends it.
   return 0;
 }
