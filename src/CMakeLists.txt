@@ -30,7 +30,7 @@ configure_file(io/builtin_configs.h.in ${CMAKE_BINARY_DIR}/generated/builtin_con
 
 add_library(df3d_io STATIC
   io/angles.cc io/calibration.cc io/config.cc io/config_files.cc io/csv.cc io/experiment.cc
-  io/frame_reader.cc io/image_header.cc io/manifest.cc io/npy.cc io/points2d.cc io/points3d.cc
+  io/capture_record.cc io/frame_reader.cc io/image_header.cc io/manifest.cc io/npy.cc io/points2d.cc io/points3d.cc
   io/toml_table.cc)
 target_include_directories(df3d_io PRIVATE ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(df3d_io

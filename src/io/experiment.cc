@@ -5,6 +5,7 @@
 #include <optional>
 #include <set>
 
+#include "capture_record.h"
 #include "df3d/io/image_header.h"
 #include "df3d/util/error.h"
 #include "df3d/util/parse.h"
@@ -113,12 +114,23 @@ void DiscoverImages(Experiment& e, const Rig& rig, const std::map<int, std::map<
   }
 }
 
-void DiscoverVideos(Experiment& e, const Rig& rig, const std::map<int, fs::path>& videos) {
+// `captured`: the frames every video holds in order (capture.json), if df3d capture made them.
+void DiscoverVideos(Experiment& e, const Rig& rig, const std::map<int, fs::path>& videos,
+                    std::optional<int> captured) {
   int reference_camera = -1;
+  bool trimmed = false;
   for (const auto& rig_camera : rig.cameras) {
     const fs::path& file = videos.at(rig_camera.id);
-    const io_internal::VideoInfo info = io_internal::ProbeVideo(file, rig_camera.id);
+    io_internal::VideoInfo info = io_internal::ProbeVideo(file, rig_camera.id);
     e.videos.push_back(file);
+    if (captured) {
+      if (info.frames < *captured) {
+        ThrowInputError("{} (camera {}) has {} frames, but capture.json says it recorded {}", file.string(),
+                        rig_camera.id, info.frames, *captured);
+      }
+      trimmed = trimmed || info.frames > *captured;
+      info.frames = *captured;
+    }
     if (reference_camera < 0) {
       reference_camera = rig_camera.id;
       e.num_frames = info.frames;
@@ -135,6 +147,10 @@ void DiscoverVideos(Experiment& e, const Rig& rig, const std::map<int, fs::path>
       ThrowInputError("{} (camera {}) is {}x{}, but camera {} is {}x{}", file.string(), rig_camera.id,
                       info.width, info.height, reference_camera, e.width, e.height);
     }
+  }
+  if (trimmed) {
+    e.notes.push_back(fmt::format(
+        "capture.json: the trial ended early; the {} frames every camera has are used", e.num_frames));
   }
 }
 
@@ -170,6 +186,14 @@ Experiment DiscoverExperiment(const fs::path& root, const Rig& rig, const Discov
     }
   }
   if (ec) ThrowInputError("{}: cannot list: {}", e.images_dir().string(), ec.message());
+  // A trial that df3d capture stopped early: the frames that every camera has.
+  const std::optional<int> captured = io_internal::UsableCaptureFrames(root);
+  if (captured) {
+    for (auto& [camera, files] : images) {
+      for (auto it = files.begin(); it != files.end();)
+        it = it->first >= *captured ? files.erase(it) : std::next(it);
+    }
+  }
 
   e.source = images.empty() ? FrameSourceKind::kVideos : FrameSourceKind::kImages;
   if (images.empty() && videos.empty()) {
@@ -206,7 +230,7 @@ Experiment DiscoverExperiment(const fs::path& root, const Rig& rig, const Discov
   if (e.source == FrameSourceKind::kImages) {
     DiscoverImages(e, rig, images, options);
   } else {
-    DiscoverVideos(e, rig, videos);
+    DiscoverVideos(e, rig, videos, captured);
   }
   if (options.require_rig_size && (e.width != rig.image_width || e.height != rig.image_height)) {
     ThrowInputError("{}: images are {}x{}, but rig '{}' expects {}x{} (its image_size)",

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -124,6 +126,38 @@ TEST(DiscoverExperiment, AFrameMissingEverywhereOrAForeignCamera) {
   ExpectDiscoveryError(other.path(), {"camera 7 is not a camera of rig 'small'"});
   testing::TempDir empty;
   ExpectDiscoveryError(empty.path(), {"no images/ folder"});
+}
+
+// capture.json as df3d capture writes it: per camera, frames kept and the indices lost.
+void WriteCaptureJson(const fs::path& root, const std::vector<std::pair<int, std::vector<int>>>& cameras) {
+  std::string list;
+  for (const auto& [frames, lost] : cameras) {
+    std::string lost_list;
+    for (const int i : lost) lost_list += (lost_list.empty() ? "" : ", ") + std::to_string(i);
+    list +=
+        fmt::format("{}{{\"id\": {}, \"frames\": {}, \"dropped_frames\": [{}]}}", list.empty() ? "" : ", ",
+                    list.empty() ? 0 : std::count(list.begin(), list.end(), '{'), frames, lost_list);
+  }
+  testing::WriteFile(root / "capture.json", "{\"complete\": false, \"cameras\": [" + list + "]}\n");
+}
+
+TEST(DiscoverExperiment, ATrialStoppedEarlyGivesTheFramesEveryCameraHas) {
+  testing::TempDir dir;
+  WriteSmallExperiment(dir.path());
+  fs::remove(dir / "images" / "camera_1_img_4.jpg");  // camera 1 stopped one frame early
+  WriteCaptureJson(dir.path(), {{5, {}}, {4, {4}}, {5, {}}});
+  const Experiment e = DiscoverExperiment(dir.path(), SmallRig());
+  EXPECT_EQ(e.num_frames, 4);
+  EXPECT_EQ(e.image_files[0].size(), 4u);
+}
+
+TEST(DiscoverExperiment, ACameraThatLostFramesInsideTheTrialIsRefused) {
+  testing::TempDir dir;
+  WriteSmallExperiment(dir.path());
+  WriteCaptureJson(dir.path(), {{5, {}}, {5, {}}, {3, {1, 3}}});
+  ExpectDiscoveryError(dir.path(), {"capture.json: camera 2 lost frame 1 during the recording"});
+  testing::WriteFile(dir / "capture.json", "{\"cameras\": 3}");
+  ExpectDiscoveryError(dir.path(), {"capture.json: expected cameras[] with frames and dropped_frames"});
 }
 
 TEST(FrameReader, DecodeFailureNamesFileCameraAndFrame) {
