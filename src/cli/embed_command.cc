@@ -33,8 +33,8 @@ namespace fs = std::filesystem;
 struct EmbedCommandOptions {
   std::vector<std::string> experiments;
   std::string out;
-  std::string apply;  // an existing map folder
-  std::string features = "angles";
+  std::string apply;         // an existing map folder
+  std::string features;      // empty: angles, or the --apply map's
   std::vector<int> cameras;  // --features 2d
   std::string groups;        // CSV experiment,group
   std::string rig;
@@ -226,8 +226,17 @@ int RunEmbed(EmbedCommandOptions options, const GlobalOptions& global, std::ostr
     if (fs::weakly_canonical(options.apply) == fs::weakly_canonical(out_dir)) {
       ThrowInputError("--apply {} and --out {} are the same folder", options.apply, options.out);
     }
+    if (!options.features.empty() && options.features != features.kind) {
+      ThrowInputError("--apply {}: the map was made from {} features; --features {} cannot be placed on it",
+                      options.apply, features.kind, options.features);
+    }
+    if (!options.cameras.empty() && options.cameras != features.cameras) {
+      ThrowInputError(
+          "--apply {}: the map was made from other cameras than --cameras gives; leave --cameras out",
+          options.apply);
+    }
   } else {
-    features.kind = options.features;
+    features.kind = options.features.empty() ? "angles" : options.features;
     features.cameras = options.cameras;
   }
   if (features.kind != "angles" && features.kind != "2d") {

@@ -86,6 +86,11 @@ TEST(AnglesAndEmbedCli, MapsExperimentsAndAppliesTheMap) {
   ASSERT_EQ(apply.code, 0) << apply.err;
   EXPECT_EQ(Lines(placed / "labels.csv"), 301);
   EXPECT_FALSE(fs::exists(placed / "map"));
+  // The map's features decide; asking for others is an error, not silently ignored.
+  const auto mismatch = RunDf3d(Args({"embed", experiments[0], "--apply", map.string(), "--features", "2d",
+                                      "--cameras", "1", "--out", (dir.path() / "placed2").string()}));
+  EXPECT_EQ(mismatch.code, 2);
+  EXPECT_TRUE(Contains(mismatch.err, "the map was made from angles features; --features 2d")) << mismatch.err;
 
   // Replacing an earlier map is fine; replacing a folder that is not one is refused, untouched.
   const fs::path other = dir.path() / "precious";

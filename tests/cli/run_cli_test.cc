@@ -10,8 +10,10 @@
 
 #include <chrono>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "df3d/io/manifest.h"
@@ -97,8 +99,19 @@ TEST(RunCli, RunsEveryStageThenNothing) {
   ASSERT_EQ(std::distance(fs::directory_iterator(e / "df3d/log"), fs::directory_iterator()), 1);
   const std::string log = Read(fs::directory_iterator(e / "df3d/log")->path());
   EXPECT_TRUE(Contains(log, "calibrate: wrote")) << log;
-  // The summary row: pose2d came with the synthetic detections, the rest ran.
-  EXPECT_TRUE(Contains(first.out, "done ")) << first.out;
+  // The summary row: pose2d came with the synthetic detections (kept), the other four stages ran,
+  // on the trial's 20 frames.
+  std::istringstream lines(first.out);
+  std::string line, row;
+  while (std::getline(lines, line)) {
+    if (line.rfind(e.string(), 0) == 0) row = line.substr(e.string().size());
+  }
+  std::istringstream cells(row);
+  const std::vector<std::string> cell{std::istream_iterator<std::string>(cells), {}};
+  ASSERT_GE(cell.size(), 7u) << first.out;
+  EXPECT_EQ(cell[0], "done") << first.out;
+  for (int stage = 1; stage <= 4; ++stage) EXPECT_EQ(cell[stage].back(), 's') << first.out;
+  EXPECT_EQ(cell[6], "20") << first.out;
   EXPECT_TRUE(Contains(first.out, "1 experiment in")) << first.out;
   const auto results = Results(e);
   const std::string manifest = Read(e / "df3d/manifest.json");
