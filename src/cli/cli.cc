@@ -20,12 +20,6 @@ Config MakeConfig(const GlobalOptions& global) {
   return config;
 }
 
-std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment) {
-  const std::filesystem::path relative = std::filesystem::relative(path, experiment);
-  return relative.empty() || relative.string().starts_with("..") ? std::filesystem::absolute(path).string()
-                                                                 : relative.string();
-}
-
 std::string StageSettings(const Config& config, std::string_view stage) {
   // Keys that change how fast a stage runs, not what it writes.
   const std::vector<std::string> ignore = {"threads", "batch"};

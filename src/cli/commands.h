@@ -71,10 +71,6 @@ std::string StageSettings(const Config& config, std::string_view stage);
 // A model file as given, else the file of that name in df3d's models/ folder; InputError if neither.
 std::filesystem::path ResolveModel(const std::string& name);
 
-// How a stage's manifest names a file: relative to the experiment folder when inside it, else
-// absolute (the manifest's fingerprints are taken relative to the experiment).
-std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment);
-
 // "df3d X.Y.Z" and the versions of the libraries it was built with.
 std::string VersionText();
 

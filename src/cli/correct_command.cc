@@ -28,17 +28,6 @@ struct CorrectCommandOptions {
   int threads = -1;
 };
 
-// The calibration's cameras in the rig's order; InputError naming the file and camera if one is missing.
-CameraGroup InRigOrder(const CameraGroup& group, const Rig& rig, const std::string& origin) {
-  CameraGroup ordered;
-  for (const RigCamera& rc : rig.cameras) {
-    const Camera* camera = group.Find(rc.id);
-    if (camera == nullptr) ThrowInputError("{}: no camera {} (the rig has it)", origin, rc.id);
-    ordered.cameras.push_back(*camera);
-  }
-  return ordered;
-}
-
 int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   Config config = MakeConfig(global);

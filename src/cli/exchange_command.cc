@@ -15,6 +15,7 @@
 #include "df3d/exchange/sleap.h"
 #include "df3d/io/config_files.h"
 #include "df3d/io/experiment.h"
+#include "df3d/io/manifest.h"
 #include "df3d/util/error.h"
 
 extern char** environ;

@@ -178,4 +178,14 @@ void CheckCalibrationCoversRig(const CameraGroup& group, const Rig& rig, const s
   }
 }
 
+CameraGroup InRigOrder(const CameraGroup& group, const Rig& rig, const std::string& origin) {
+  CameraGroup ordered;
+  for (const RigCamera& rc : rig.cameras) {
+    const Camera* camera = group.Find(rc.id);
+    if (camera == nullptr) ThrowInputError("{}: no camera {} (the rig has it)", origin, rc.id);
+    ordered.cameras.push_back(*camera);
+  }
+  return ordered;
+}
+
 }  // namespace df3d

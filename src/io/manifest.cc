@@ -118,4 +118,10 @@ void RecordStage(const std::filesystem::path& experiment, const std::string& sta
   manifest.Save(path);
 }
 
+std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment) {
+  const std::filesystem::path relative = std::filesystem::relative(path, experiment);
+  return relative.empty() || relative.string().starts_with("..") ? std::filesystem::absolute(path).string()
+                                                                 : relative.string();
+}
+
 }  // namespace df3d

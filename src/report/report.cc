@@ -62,17 +62,6 @@ std::vector<Flagged> ReadFlagged(const fs::path& path) {
   return flagged;
 }
 
-// The calibration's cameras in the rig's order.
-std::vector<Camera> RigCameras(const CameraGroup& group, const Rig& rig, const fs::path& origin) {
-  std::vector<Camera> cameras;
-  for (const RigCamera& rc : rig.cameras) {
-    const Camera* camera = group.Find(rc.id);
-    if (camera == nullptr) ThrowInputError("{}: no camera {} (the rig has it)", origin.string(), rc.id);
-    cameras.push_back(*camera);
-  }
-  return cameras;
-}
-
 // Per frame, per camera (rig order), per joint: the detection's pixel, NaN where there is none.
 class PosesByFrame {
  public:
@@ -118,9 +107,7 @@ std::vector<std::string> ReportInputPaths(const ReportInputs& given, const fs::p
   std::vector<std::string> paths;
   for (const fs::path& p :
        {inputs.points3d, inputs.points2d, inputs.flagged, inputs.calibration, inputs.angles}) {
-    const fs::path relative = fs::relative(p, experiment);
-    paths.push_back(relative.empty() || relative.string().starts_with("..") ? fs::absolute(p).string()
-                                                                            : relative.string());
+    paths.push_back(ExperimentPath(p, experiment));
   }
   paths.push_back("images");
   return paths;
@@ -142,7 +129,7 @@ ReportSummary WriteReport(const fs::path& experiment, const RigSetup& setup, con
   read.rig = &setup.rig;
   const std::vector<Detection2D> detections = ReadPoints2D(inputs.points2d, skeleton, read);
   const std::vector<Camera> cameras =
-      RigCameras(ReadCalibration(inputs.calibration), setup.rig, inputs.calibration);
+      InRigOrder(ReadCalibration(inputs.calibration), setup.rig, inputs.calibration.string()).cameras;
   const std::vector<Flagged> flagged = ReadFlagged(inputs.flagged);
   const int joints = skeleton.num_joints();
 

@@ -30,4 +30,8 @@ std::string FormatCalibration(const CameraGroup& group);
 // the calibration or its image size differs from the rig's.
 void CheckCalibrationCoversRig(const CameraGroup& group, const Rig& rig, const std::string& origin);
 
+// The calibration's cameras in the rig's order; InputError naming `origin` and the camera if one
+// of the rig's is missing.
+CameraGroup InRigOrder(const CameraGroup& group, const Rig& rig, const std::string& origin);
+
 }  // namespace df3d

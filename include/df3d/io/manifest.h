@@ -71,6 +71,9 @@ StageStatus CheckStage(const Manifest& manifest, std::string_view stage,
 // A time (by default now) as ISO 8601 in UTC ("2026-12-14T02:03:04Z").
 std::string UtcTimestamp(std::time_t time = std::time(nullptr));
 
+// `path` as a manifest records it: relative to `experiment` when it lies inside it, else absolute.
+std::string ExperimentPath(const std::filesystem::path& path, const std::filesystem::path& experiment);
+
 // Records a finished stage in <experiment>/df3d/manifest.json (loaded, updated, saved
 // atomically): its inputs (relative paths, fingerprinted now), parameters, outputs, df3d's
 // version, the time and how long it took.
