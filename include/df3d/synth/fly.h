@@ -1,7 +1,7 @@
 // A kinematic Drosophila: body, head, abdomen and six legs with a real fly's proportions.
 //
-// Body frame: x forward, y toward the fly's right side (the side of the R joints), z up;
-// millimetres, origin at the centre of the thorax.
+// Body frame: x forward, y toward the fly's right side (the side of the R joints), z up (a
+// left-handed frame); millimetres, origin at the centre of the thorax.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,8 +28,8 @@ struct LegAngles {
 struct FlyPose {
   std::array<LegAngles, kNumLegs> legs;
   double head_pitch = 0.0;     // degrees, nose down positive
-  double head_yaw = 0.0;       // degrees, towards the right side positive
-  double abdomen_pitch = 0.0;  // degrees, tip down positive
+  double head_yaw = 0.0;       // degrees, towards the left side (-y) positive
+  double abdomen_pitch = 0.0;  // degrees, tip up positive
 };
 
 // A fly standing on the ball.
