@@ -91,7 +91,9 @@ Command AddAnglesCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option("--points3d", options->points3d, "3D pose (default: df3d/pose3d/points3d.csv)");
   command->add_option("--out", options->out, "angles.csv to write (default: df3d/angles/angles.csv)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
-  return {command, [options, &global, &out] { return RunAngles(*options, global, out); }};
+  return {command, [options, &global, &out] {
+            return WithExperimentLock(options->experiment, [&] { return RunAngles(*options, global, out); });
+          }};
 }
 
 }  // namespace df3d::cli

@@ -254,7 +254,10 @@ Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ost
                       "report.json to write (default: next to --out in an experiment)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   command->add_option("--threads", options->threads, "Threads (0: every core; default: calibrate.threads)");
-  return {command, [options, &global, &out] { return RunCalibrate(*options, global, out); }};
+  return {command, [options, &global, &out] {
+            return WithExperimentLock(options->experiment,
+                                      [&] { return RunCalibrate(*options, global, out); });
+          }};
 }
 
 }  // namespace df3d::cli

@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "df3d/io/config_files.h"
+#include "df3d/pipeline/lock.h"
 #include "df3d/util/error.h"
 #include "df3d/util/hash.h"
 #include "df3d/util/log.h"
@@ -18,6 +19,12 @@ Config MakeConfig(const GlobalOptions& global) {
   for (const auto& file : global.config_files) config.MergeFile(file);
   for (const auto& assignment : global.assignments) config.Set(assignment);
   return config;
+}
+
+int WithExperimentLock(const std::string& experiment, const std::function<int()>& run) {
+  if (experiment.empty() || !std::filesystem::is_directory(experiment)) return run();
+  const pipeline::ExperimentLock lock(experiment);
+  return run();
 }
 
 std::string StageSettings(const Config& config, std::string_view stage) {

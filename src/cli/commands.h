@@ -71,6 +71,12 @@ std::string StageSettings(const Config& config, std::string_view stage);
 // A model file as given, else the file of that name in df3d's models/ folder; InputError if neither.
 std::filesystem::path ResolveModel(const std::string& name);
 
+// Runs a stage command on `experiment` holding its run lock (df3d/run.lock), so that it never
+// writes beside a `df3d run` or another stage command on the same folder; InputError naming the
+// holder if one is working there. An empty or missing `experiment` runs `run` as it is (the
+// command reports a missing folder itself).
+int WithExperimentLock(const std::string& experiment, const std::function<int()>& run);
+
 // "df3d X.Y.Z" and the versions of the libraries it was built with.
 std::string VersionText();
 

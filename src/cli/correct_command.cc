@@ -127,7 +127,9 @@ Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostre
                       "Manual annotations (points2d.csv format): the only candidate of their heatmap");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   command->add_option("--threads", options->threads, "Threads (0: every core)");
-  return {command, [options, &global, &out] { return RunCorrect(*options, global, out); }};
+  return {command, [options, &global, &out] {
+            return WithExperimentLock(options->experiment, [&] { return RunCorrect(*options, global, out); });
+          }};
 }
 
 }  // namespace df3d::cli

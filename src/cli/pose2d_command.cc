@@ -111,7 +111,10 @@ Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
       "--out", options->out,
       "Write here instead of the experiment's df3d/pose2d (a read-only experiment; no manifest entry)");
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
-  return {command, [options, &global, &out] { return RunPose2dCommand(*options, global, out); }};
+  return {command, [options, &global, &out] {
+            return WithExperimentLock(options->experiment,
+                                      [&] { return RunPose2dCommand(*options, global, out); });
+          }};
 }
 
 }  // namespace df3d::cli

@@ -78,7 +78,9 @@ Command AddReportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
       ->required();
   command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
   command->add_flag("--no-videos", options->no_videos, "Skip video_2d.mp4 and video_3d.mp4 (report.videos)");
-  return {command, [options, &global, &out] { return RunReport(*options, global, out); }};
+  return {command, [options, &global, &out] {
+            return WithExperimentLock(options->experiment, [&] { return RunReport(*options, global, out); });
+          }};
 }
 
 }  // namespace df3d::cli

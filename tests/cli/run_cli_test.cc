@@ -272,6 +272,11 @@ TEST(RunCli, ASecondRunOnTheSameExperimentIsRefused) {
   EXPECT_EQ(refused.code, 2);
   EXPECT_TRUE(Contains(refused.out, "another df3d run is working on this experiment (pid ")) << refused.out;
   EXPECT_FALSE(fs::exists(e / "df3d/calibration")) << refused.out;
+  // A single stage is refused as well, and writes nothing.
+  const auto stage = RunDf3d({"-q", "calibrate", e.string()});
+  EXPECT_EQ(stage.code, 2);
+  EXPECT_TRUE(Contains(stage.err, "another df3d run is working on this experiment (pid ")) << stage.err;
+  EXPECT_FALSE(fs::exists(e / "df3d/calibration")) << stage.err;
 }
 
 // The df3d executable in a process of its own; returns its pid.
