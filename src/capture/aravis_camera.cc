@@ -152,9 +152,16 @@ bool AravisCamera::Pop(Frame& frame, int timeout_ms) {
     frame.height = arv_buffer_get_image_height(buffer);
     const std::size_t expected =
         static_cast<std::size_t>(frame.width) * static_cast<std::size_t>(frame.height);
-    ok = data != nullptr && size >= expected &&
-         arv_buffer_get_image_pixel_format(buffer) == ARV_PIXEL_FORMAT_MONO_8;
-    if (ok) frame.pixels.assign(data, data + expected);
+    const ArvPixelFormat format = arv_buffer_get_image_pixel_format(buffer);
+    if (data == nullptr || size < expected || format != ARV_PIXEL_FORMAT_MONO_8) {
+      arv_stream_push_buffer(impl_->stream, buffer);
+      ThrowInputError(
+          "camera {} (serial {}), frame id {}: {} bytes of pixel format 0x{:08x}, expected {}x{} Mono8 "
+          "({} bytes)",
+          rig_id_, serial_, frame.frame_id, size, static_cast<unsigned>(format), frame.width, frame.height,
+          expected);
+    }
+    frame.pixels.assign(data, data + expected);
   }
   arv_stream_push_buffer(impl_->stream, buffer);
   return ok;

@@ -63,13 +63,19 @@ Arduino::Arduino(ArduinoOptions options) : options_(std::move(options)) {
   ::tcflush(fd_, TCIOFLUSH);
 
   const auto deadline = Clock::now() + std::chrono::duration<double>(options_.connect_timeout_s);
-  while (Clock::now() < deadline) {
-    WriteLine("HELLO");
-    const std::string line = ReadLine(0.5);
-    if (StartsWith(line, "DF3D-TRIGGER")) {
-      version_ = line.size() > 13 ? line.substr(13) : "";
-      return;
+  try {
+    while (Clock::now() < deadline) {
+      WriteLine("HELLO");
+      const std::string line = ReadLine(0.5);
+      if (StartsWith(line, "DF3D-TRIGGER")) {
+        version_ = line.size() > 13 ? line.substr(13) : "";
+        return;
+      }
     }
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
   }
   ::close(fd_);
   fd_ = -1;
@@ -129,6 +135,10 @@ std::string Arduino::ReadLine(double timeout_s) {
 }
 
 void Arduino::Start(double fps, std::int64_t frames, std::int64_t led_on, std::int64_t led_off) {
+  if (frames < 1 || frames > 2147483647 || !(fps >= 2.0 && fps <= 10000.0)) {
+    ThrowInputError("{}: {} frames at {} fps: the trigger sketch takes 1 to 2^31-1 frames at 2 to 10000 fps",
+                    options_.port, frames, fps);
+  }
   WriteLine(fmt::format("START {} {} {} {}", fps, frames, led_on, led_off));
   const auto deadline = Clock::now() + std::chrono::duration<double>(options_.silence_timeout_s);
   while (Clock::now() < deadline) {

@@ -52,7 +52,14 @@ MjpegAviWriter::MjpegAviWriter(std::filesystem::path path, int width, int height
   fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) ThrowInputError("{}: cannot create the video: {}", path_.string(), std::strerror(errno));
   end_ = kFirstChunk;
-  WriteHeader();
+  try {
+    WriteHeader();
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    ::unlink(path_.c_str());
+    throw;
+  }
 }
 
 MjpegAviWriter::~MjpegAviWriter() {
@@ -188,9 +195,12 @@ void MjpegAviWriter::Close() {
   end_ = file_end;
   const int fd = fd_;
   fd_ = -1;
-  const bool synced = ::fsync(fd) == 0;
+  int synced = ::fsync(fd);
+  while (synced != 0 && errno == EINTR) synced = ::fsync(fd);
   const int sync_error = errno;
-  if (::close(fd) != 0 || !synced) ThrowWriteError(path_, synced ? errno : sync_error);
+  const int closed = ::close(fd);  // EINTR here still closes the file (Linux)
+  if (synced != 0) ThrowWriteError(path_, sync_error);
+  if (closed != 0 && errno != EINTR) ThrowWriteError(path_, errno);
 }
 
 }  // namespace df3d::capture

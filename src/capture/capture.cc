@@ -94,9 +94,16 @@ struct CameraLoop {
   double timeout_s = 1.0;
   double first_timeout_s = 3.0;
   FrameSyncOptions sync_options;
-  std::vector<std::int64_t> dropped_indices;
-
+  // Never throws: whatever goes wrong ends the trial through `failure`.
   void Run() {
+    try {
+      Receive();
+    } catch (const std::exception& e) {
+      failure->Set(fmt::format("camera {} (serial {}): {}", camera->rig_id(), camera->serial(), e.what()));
+    }
+  }
+
+  void Receive() {
     FrameSync sync(sync_options);
     auto last = Clock::now();
     std::int64_t last_index = -1;
@@ -127,9 +134,20 @@ struct CameraLoop {
         break;
       }
     }
-    dropped_indices = sync.dropped_indices();
   }
 };
+
+// The indices in [0, expected) that `written` lacks (at most 1000), in order.
+std::vector<std::int64_t> MissingIndices(const std::vector<std::int64_t>& written, std::int64_t expected) {
+  std::vector<std::int64_t> missing;
+  std::size_t next = 0;
+  for (std::int64_t k = 0; k < expected && missing.size() < 1000; ++k) {
+    while (next < written.size() && written[next] < k) ++next;
+    if (next < written.size() && written[next] == k) continue;
+    missing.push_back(k);
+  }
+  return missing;
+}
 
 void WriteFramesCsv(const fs::path& path, const std::vector<WrittenCamera>& written) {
   WriteFileAtomically(path, [&](std::ostream& out) {
@@ -157,7 +175,12 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
   }
   if (options.trigger == "arduino" && arduino == nullptr)
     ThrowInputError("--trigger arduino: no Arduino connected");
-  if (plan.frames <= 0) ThrowInputError("capture: {} frames to record; expected at least 1", plan.frames);
+  if (plan.frames <= 0) {
+    ThrowInputError(
+        "capture: the trial is {} frames at the rig's {} fps; expected at least 1 (a longer --duration "
+        "or protocol)",
+        plan.frames, rig.fps);
+  }
   std::vector<RigCamera> cameras = rig.cameras;
   if (options.fake > rig.num_cameras()) {
     ThrowInputError("--fake {}: the rig {} has {} cameras", options.fake, rig_file, rig.num_cameras());
@@ -203,22 +226,41 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
     loop.timeout_s = std::max(options.frame_timeout_s, 5 * period_s);
     loop.first_timeout_s = loop.timeout_s + 2.0;
     loop.sync_options.period_ns = 1e9 * period_s;
-    loop.sync_options.check_timestamps = setup.trigger != "free";
+    // Host-timed software triggers are not regular enough for timestamps to show a lost one.
+    loop.sync_options.check_timestamps = setup.trigger != "free" && setup.trigger != "software";
   }
   const std::string started_at = UtcNow();
-  const auto start = Clock::now();
   try {
     for (auto& device : devices) device->StartAcquisition();
   } catch (const InputError& e) {
     failure.Set(e.what());
   }
+  const auto start = Clock::now();  // the trigger schedule's origin, once every camera acquires
   std::vector<std::thread> threads;
   std::atomic<int> cameras_done{0};
-  for (CameraLoop& loop : loops) {
-    threads.emplace_back([&loop, &cameras_done] {
-      loop.Run();
-      ++cameras_done;
-    });
+  // Joins the camera threads on every way out of this function (an exception included).
+  struct Joiner {
+    std::vector<std::thread>& threads;
+    Failure& failure;
+    std::atomic<bool>& triggers_done;
+    ~Joiner() {
+      triggers_done = true;
+      for (std::thread& thread : threads) {
+        if (!thread.joinable()) continue;
+        failure.Set("capture stopped");  // a no-op unless the trial had not failed yet
+        thread.join();
+      }
+    }
+  } joiner{threads, failure, triggers_done};
+  try {
+    for (CameraLoop& loop : loops) {
+      threads.emplace_back([&loop, &cameras_done] {
+        loop.Run();
+        ++cameras_done;
+      });
+    }
+  } catch (const std::exception& e) {
+    failure.Set(fmt::format("cannot start the camera threads: {}", e.what()));
   }
   const auto all_cameras_done = [&] { return cameras_done.load() == static_cast<int>(loops.size()); };
   std::int64_t pulses = -1;
@@ -235,14 +277,14 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
               std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(at));
               camera->SoftwareTrigger();
             }
-          } catch (const InputError& e) {
+          } catch (const std::exception& e) {
             failure.Set(e.what());
           }
         });
       }
       for (std::thread& thread : triggers) thread.join();
       pulses = plan.frames;
-    } else if (options.trigger == "arduino") {
+    } else if (options.trigger == "arduino" && !failure.stop()) {
       arduino->Start(rig.fps, plan.frames, plan.led_on, plan.led_off);
       while (!failure.stop() && !interrupted()) {
         const ArduinoEvent event = arduino->Next();
@@ -255,13 +297,14 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
     }
-  } catch (const InputError& e) {
+  } catch (const std::exception& e) {
     failure.Set(e.what());
     if (arduino != nullptr) arduino->Stop();
   }
   if (interrupted()) failure.Set("interrupted; the frames recorded before are kept");
   triggers_done = true;
   for (std::thread& thread : threads) thread.join();
+  threads.clear();
   for (auto& device : devices) device->StopAcquisition();
   const double seconds = SecondsSince(start);
   std::vector<WrittenCamera> written = writer.Finish();
@@ -281,12 +324,7 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
     record.model = devices[i]->model();
     record.frames = written[i].frames;
     record.dropped = plan.frames - written[i].frames;
-    record.dropped_indices = loops[i].dropped_indices;
-    // Frames missing at the end (the trial stopped, or the last triggers were missed).
-    const std::int64_t last = written[i].indices.empty() ? -1 : written[i].indices.back();
-    for (std::int64_t k = last + 1; k < plan.frames && record.dropped_indices.size() < 1000; ++k) {
-      record.dropped_indices.push_back(k);
-    }
+    record.dropped_indices = MissingIndices(written[i].indices, plan.frames);
     record.bytes = written[i].bytes;
     bytes += record.bytes;
     tallies.push_back({record.id, record.frames, record.dropped});

@@ -86,7 +86,7 @@ struct FrameWriter::Impl {
   std::atomic<bool> failed{false};
   mutable std::mutex error_mutex;
   std::optional<std::string> error;
-  bool finished = false;
+  std::atomic<bool> finished{false};
 
   void Fail(const std::string& message) {
     std::lock_guard lock(error_mutex);
@@ -170,6 +170,7 @@ FrameWriter::FrameWriter(fs::path images_dir, std::vector<int> camera_ids, int w
     ThrowInputError("capture.queue_frames = {}: expected at least 1", options.queue_frames);
   if (width <= 0 || height <= 0) ThrowInputError("capture: image size {}x{} is not positive", width, height);
   std::error_code error;
+  const bool made_folder = !fs::exists(images_dir);
   fs::create_directories(images_dir, error);
   if (error) ThrowInputError("{}: cannot create the folder: {}", images_dir.string(), error.message());
   s.images_dir = std::move(images_dir);
@@ -180,20 +181,41 @@ FrameWriter::FrameWriter(fs::path images_dir, std::vector<int> camera_ids, int w
   int threads = options.threads;
   if (threads <= 0) threads = std::clamp(static_cast<int>(s.camera_ids.size() + 1) / 2, 1, 4);
   threads = std::min<int>(threads, std::max<int>(1, static_cast<int>(s.camera_ids.size())));
-  for (std::size_t i = 0; i < s.camera_ids.size(); ++i) {
-    const int id = s.camera_ids[i];
-    CameraOutput& output = s.outputs[id];
-    output.written.camera = id;
-    if (options.format == "video") {
-      output.written.file = s.images_dir / fmt::format("camera_{}.avi", id);
-      output.video = std::make_unique<MjpegAviWriter>(output.written.file, width, height, options.fps);
-    } else {
-      output.written.file = s.images_dir;
+  try {
+    for (std::size_t i = 0; i < s.camera_ids.size(); ++i) {
+      const int id = s.camera_ids[i];
+      CameraOutput& output = s.outputs[id];
+      output.written.camera = id;
+      if (options.format == "video") {
+        output.written.file = s.images_dir / fmt::format("camera_{}.avi", id);
+        output.video = std::make_unique<MjpegAviWriter>(output.written.file, width, height, options.fps);
+      } else {
+        output.written.file = s.images_dir;
+      }
+      s.worker_of[id] = static_cast<int>(i) % threads;
     }
-    s.worker_of[id] = static_cast<int>(i) % threads;
+    for (int t = 0; t < threads; ++t) s.workers.push_back(std::make_unique<Worker>());
+    for (auto& worker : s.workers) worker->thread = std::thread([&s, w = worker.get()] { s.Work(*w); });
+  } catch (...) {
+    // Nothing half-made stays behind: the threads started end, the videos begun are removed.
+    for (auto& worker : s.workers) {
+      if (!worker->thread.joinable()) continue;
+      {
+        std::lock_guard lock(worker->mutex);
+        worker->closing = true;
+      }
+      worker->wake.notify_all();
+      worker->thread.join();
+    }
+    for (auto& [id, output] : s.outputs) {
+      if (!output.video) continue;
+      output.video.reset();
+      fs::remove(output.written.file, error);
+    }
+    if (made_folder) fs::remove(s.images_dir, error);  // only if empty
+    s.finished = true;
+    throw;
   }
-  for (int t = 0; t < threads; ++t) s.workers.push_back(std::make_unique<Worker>());
-  for (auto& worker : s.workers) worker->thread = std::thread([&s, w = worker.get()] { s.Work(*w); });
 }
 
 FrameWriter::~FrameWriter() {

@@ -116,8 +116,9 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
   std::vector<fs::path> folders;
   for (int t = 1; t <= protocol.trials; ++t) {
     folders.push_back(single ? out_dir : out_dir / fmt::format("trial_{:03d}", t));
-    if (fs::exists(folders.back() / "capture.json")) {
-      ThrowInputError("{}: already holds a recording (capture.json); record into a new folder",
+    const fs::path images = folders.back() / "images";
+    if (fs::exists(folders.back() / "capture.json") || (fs::is_directory(images) && !fs::is_empty(images))) {
+      ThrowInputError("{}: already holds a recording (images/ or capture.json); record into a new folder",
                       folders.back().string());
     }
   }

@@ -37,7 +37,7 @@ std::optional<int> UsableCaptureFrames(const std::filesystem::path& root) {
         }
         ThrowInputError(
             "{}: camera {} lost frame{} {}{} during the recording, so its later frames are not those of the "
-            "other cameras; record the trial again (with --images a lost frame only leaves its number out)",
+            "other cameras; record the trial again",
             path.string(), camera.at("id").get<int>(), inside.size() > 1 ? "s" : "", list,
             inside.size() > 10 ? ", ..." : "");
       }

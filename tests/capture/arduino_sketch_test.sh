@@ -4,7 +4,7 @@
 # pty (tools/arduino/simulate_sketch.c), and driven by `df3d capture --trigger arduino` with two
 # fake cameras through a 1 s protocol (0.2 s baseline, 0.5 s LED, 0.3 s after). Checks what the
 # host saw (HELLO, START, DONE with 100 pulses) and what the pins did: 100 rising edges on the
-# trigger pin at exactly 100 Hz, the LED on from pulse 20 to pulse 70.
+# trigger pin at exactly 100 Hz (toggled by the timer's hardware), the LED on for pulses 20-69.
 # Exits 77 (skipped) without the AVR toolchain or simavr.
 #   arduino_sketch_test.sh DF3D
 set -euo pipefail
@@ -47,16 +47,28 @@ assert d["arduino"]["version"] == "1", d["arduino"]
 assert d["arduino"]["pulses"] == 100, d["arduino"]
 assert d["trial"]["stimulation_frames"] == [20, 70], d["trial"]
 edges = [(int(p), int(l), float(t)) for p, l, t in csv.reader(open(sys.argv[2]))]
-rises = [t for p, l, t in edges if p == 9 and l == 1]
+
+def transitions(pin):
+    """(level, microseconds) where the pin's level changes (simavr may report a level twice)."""
+    level, out = 0, []
+    for p, l, t in edges:
+        if p == pin and l != level:
+            out.append((l, t))
+            level = l
+    return out
+
+rises = [t for l, t in transitions(9) if l == 1]
 assert len(rises) == 100, len(rises)
 periods = [b - a for a, b in zip(rises, rises[1:])]
-# Microseconds: each edge within a few cycles of interrupt latency, none drifting.
-assert all(abs(p - 10000.0) < 5.0 for p in periods), (min(periods), max(periods))
+# Microseconds: the timer toggles the pin in hardware, so every period is exact.
+assert all(abs(p - 10000.0) < 0.5 for p in periods), (min(periods), max(periods))
 assert abs((rises[-1] - rises[0]) / 99 - 10000.0) < 0.5, (rises[-1] - rises[0]) / 99
-led = [(l, t) for p, l, t in edges if p == 10]
+# The LED switches half a period before a pulse (after the previous one's falling edge), so it
+# is steady through every exposure: on for pulses 20..69.
+led = transitions(10)
 on = [t for l, t in led if l == 1]
 off = [t for l, t in led if l == 0 and t > rises[0]]
-assert len(on) == 1 and abs(on[0] - rises[20]) < 50, (on, rises[20])
-assert off and abs(off[0] - rises[70]) < 50, (off, rises[70])
+assert len(on) == 1 and rises[19] + 2000 < on[0] < rises[20], (on, rises[19], rises[20])
+assert off and rises[69] + 2000 < off[0] < rises[70], (off, rises[69], rises[70])
 print("sketch: 100 pulses, period %.3f-%.3f ms, LED on pulses 20-69" % (min(periods) / 1e3, max(periods) / 1e3))
 PY

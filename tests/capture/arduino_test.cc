@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "arduino_emulator.h"
 #include "df3d/util/error.h"
 
@@ -48,14 +50,19 @@ TEST(Arduino, OneThatStopsAnsweringIsAnErrorNamingThePort) {
   options.silent_after = 20;
   ArduinoEmulator emulator(options);
   Arduino arduino(Options(emulator.port()));
-  arduino.Start(100.0, 1000, 0, 0);
+  arduino.Start(100.0, 1000, 0, 0);  // 10 s of pulses; it falls silent after 0.2 s
+  const auto start = std::chrono::steady_clock::now();
+  bool done = false;
+  std::string error;
   try {
-    while (true) arduino.Next();
+    while (!done) done = arduino.Next().kind == ArduinoEvent::Kind::kDone;
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find(emulator.port() + ": the Arduino stopped answering"),
-              std::string::npos)
-        << e.what();
+    error = e.what();
   }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_FALSE(done);
+  EXPECT_NE(error.find(emulator.port() + ": the Arduino stopped answering"), std::string::npos) << error;
+  EXPECT_LT(seconds, 3.0);  // found by the silence timeout (1.5 s), not by the end of the pulses
 }
 
 TEST(Arduino, ABoardWithoutTheSketchIsNotMistakenForOne) {

@@ -45,6 +45,8 @@ TEST(CaptureCli, CtrlCEndsTheTrialAndKeepsWhatWasRecorded) {
     for (int i = 0; i < 600 && !fs::exists(trial / "images" / "camera_1.avi"); ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
+    // Only while it records: after, SIGINT would end the test program itself.
+    if (!fs::exists(trial / "images" / "camera_1.avi")) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     std::raise(SIGINT);
   });

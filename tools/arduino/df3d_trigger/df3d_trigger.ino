@@ -12,11 +12,12 @@
 //   STOP                               -> STOPPED <pulses>; pulses stop, LED off
 //   anything else                      -> ERR <reason>
 //
-// Timing: Timer1 in CTC mode interrupts at twice the frame rate; each interrupt toggles the
-// trigger pin, so the pulse is high for half a frame period and the rising edges (where the
-// cameras expose) are exact to the crystal (50 ppm), independent of the serial traffic. The LED
-// is switched in the same interrupt, on the rising edge of pulse `on`, so stimulation starts on a
-// known frame.
+// Timing: Timer1 in CTC mode toggles the trigger pin (9 = OC1A) in hardware at twice the frame
+// rate, so the pulse is high for half a frame period and the rising edges (where the cameras
+// expose) are as exact as the crystal, whatever the serial traffic or other interrupts do. The
+// compare interrupt that follows each toggle only counts: after a falling edge it sets the LED
+// for the next pulse, half a period before that pulse's rising edge, so the LED is steady during
+// every exposure and on for exactly the frames [on, off); after the last pulse it stops.
 
 const int kTriggerPin = 9;
 const int kLedPin = 10;
@@ -35,22 +36,22 @@ int g_length = 0;
 unsigned long g_last_status_ms = 0;
 bool g_done_sent = true;
 
+// Runs after each hardware toggle of pin 9.
 ISR(TIMER1_COMPA_vect) {
-  if (!g_running) return;
-  if (!g_high) {
-    if (g_pulses >= g_frames) {
-      g_running = false;
-      digitalWrite(kLedPin, LOW);
-      return;
-    }
-    digitalWrite(kLedPin, (g_pulses >= g_led_on && g_pulses < g_led_off) ? HIGH : LOW);
-    digitalWrite(kTriggerPin, HIGH);
+  if (!g_high) {  // a rising edge: pulse g_pulses has started
     g_high = true;
     ++g_pulses;
-  } else {
-    digitalWrite(kTriggerPin, LOW);
-    g_high = false;
+    return;
   }
+  g_high = false;  // a falling edge
+  if (g_pulses >= g_frames) {
+    TCCR1A = 0;  // pin 9 back to its port value (low)
+    TIMSK1 = 0;
+    g_running = false;
+    digitalWrite(kLedPin, LOW);
+    return;
+  }
+  digitalWrite(kLedPin, (g_pulses >= g_led_on && g_pulses < g_led_off) ? HIGH : LOW);
 }
 
 // Timer1 at 2 * fps: prescaler 8 (2 MHz) for rates of 16 Hz and up, 64 below.
@@ -64,10 +65,13 @@ bool StartTimer(double fps) {
   }
   if (ticks < 10.0 || ticks > 65535.0) return false;
   noInterrupts();
-  TCCR1A = 0;
-  TCCR1B = _BV(WGM12) | prescale_bits;  // CTC
-  OCR1A = (unsigned int)(ticks + 0.5) - 1;
+  digitalWrite(kLedPin, (0 >= g_led_on && 0 < g_led_off) ? HIGH : LOW);  // for pulse 0
+  TCCR1B = 0;
   TCNT1 = 0;
+  OCR1A = (unsigned int)(ticks + 0.5) - 1;
+  TCCR1A = _BV(COM1A0);                 // toggle OC1A (pin 9) on each compare match
+  TCCR1B = _BV(WGM12) | prescale_bits;  // CTC, running
+  TIFR1 = _BV(OCF1A);
   TIMSK1 = _BV(OCIE1A);
   interrupts();
   return true;
@@ -77,10 +81,13 @@ void StopPulses() {
   noInterrupts();
   g_running = false;
   TIMSK1 = 0;
+  if (g_high && (TCCR1A & _BV(COM1A0))) TCCR1C = _BV(FOC1A);  // end a pulse in progress
+  TCCR1A = 0;
+  TCCR1B = 0;
+  g_high = false;
   interrupts();
   digitalWrite(kTriggerPin, LOW);
   digitalWrite(kLedPin, LOW);
-  g_high = false;
 }
 
 long Pulses() {
@@ -107,8 +114,8 @@ void Handle(char* line) {
     }
     const double fps = atof(fps_text);
     const long frames = atol(frames_text);
-    if (fps <= 0 || frames <= 0) {
-      Serial.println("ERR START: fps and frames must be positive");
+    if (fps < 2.0 || fps > 10000.0 || frames <= 0) {
+      Serial.println("ERR START: fps must be 2-10000 and frames positive");
       return;
     }
     StopPulses();
@@ -117,7 +124,7 @@ void Handle(char* line) {
     g_led_on = atol(on_text);
     g_led_off = atol(off_text);
     if (!StartTimer(fps)) {
-      Serial.println("ERR START: frame rate out of range (4 Hz - 100 kHz)");
+      Serial.println("ERR START: frame rate out of range (2 Hz - 10 kHz)");
       return;
     }
     g_running = true;
