@@ -3,7 +3,7 @@
 
 # --- util: errors, logging, progress, atomic writes, hashing --------------------
 add_library(df3d_util STATIC
-  util/atomic_file.cc util/hash.cc util/log.cc util/parallel.cc util/parse.cc util/progress.cc
+  util/atomic_file.cc util/hash.cc util/interrupt.cc util/log.cc util/parallel.cc util/parse.cc util/progress.cc
   util/version.cc)
 target_include_directories(df3d_util PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(df3d_util PRIVATE DF3D_VERSION="${PROJECT_VERSION}")

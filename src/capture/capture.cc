@@ -264,7 +264,7 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
   }
   const auto all_cameras_done = [&] { return cameras_done.load() == static_cast<int>(loops.size()); };
   std::int64_t pulses = -1;
-  const auto interrupted = [&] { return options.interrupt != nullptr && options.interrupt->load(); };
+  const auto interrupted = [&] { return options.interrupt != nullptr && options.interrupt->load() != 0; };
   try {
     if (options.trigger == "software") {
       // One thread per camera, so that a camera that hangs does not hold back the others' triggers.

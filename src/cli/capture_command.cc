@@ -3,7 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <csignal>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -12,40 +12,17 @@
 #include "df3d/capture/capture.h"
 #include "df3d/io/config_files.h"
 #include "df3d/util/error.h"
+#include "df3d/util/interrupt.h"
 
 namespace df3d::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-// Set by SIGINT/SIGTERM while recording: the trial in progress ends and is kept.
-std::atomic<bool> g_interrupted{false};  // NOLINT: process-wide by nature (signal handling)
-void Interrupt(int) { g_interrupted.store(true); }
-
 // Exit code after Ctrl-C, as a shell reports a process ended by SIGINT.
 constexpr int kExitInterrupted = 130;
 
-// While it lives, SIGINT and SIGTERM end the recording in progress instead of the process.
-class SignalGuard {
- public:
-  SignalGuard() {
-    g_interrupted = false;
-    struct sigaction action {};
-    action.sa_handler = Interrupt;
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~SignalGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
+bool Interrupted() { return InterruptScope::Received().load() != 0; }
 
 struct CaptureCommandOptions {
   std::string out;
@@ -77,7 +54,7 @@ capture::CaptureOptions MakeCaptureOptions(const Config& config, const CaptureCo
   c.writer.queue_frames = static_cast<int>(config.Int("capture.queue_frames"));
   c.writer.threads = static_cast<int>(config.Int("capture.writer_threads"));
   c.writer.min_free_mb = config.Double("capture.min_free_mb");
-  c.interrupt = &g_interrupted;
+  c.interrupt = &InterruptScope::Received();
   return c;
 }
 
@@ -131,7 +108,7 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
         options.trigger);
   }
 
-  const SignalGuard signals;
+  const InterruptScope signals;  // Ctrl-C ends the trial in progress, which is kept
   bool all_complete = true;
   const double fps = setup.rig.fps;
   const auto start = std::chrono::steady_clock::now();
@@ -139,10 +116,10 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
     // Waits for the trial's start, answering Ctrl-C at once.
     const auto begin = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                    std::chrono::duration<double>(t * protocol.trial_interval_s));
-    while (!g_interrupted && std::chrono::steady_clock::now() < begin) {
+    while (!Interrupted() && std::chrono::steady_clock::now() < begin) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    if (g_interrupted) break;
+    if (Interrupted()) break;
     capture::TrialPlan plan;
     plan.frames = std::llround(protocol.duration_s() * fps);
     plan.led_on = std::llround(protocol.baseline_s * fps);
@@ -158,11 +135,11 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
     out << fmt::format("{}: {} cameras x {} frames, {} dropped, {:.1f} s, {:.0f} MB/s{}\n",
                        folders[t].string(), r.cameras.size(), r.expected_frames, dropped, r.seconds,
                        r.megabytes_per_s, r.complete ? "" : " - INCOMPLETE");
-    if (g_interrupted) break;
+    if (Interrupted()) break;
     if (r.error) ThrowInputError("{}: {}", folders[t].string(), *r.error);
     all_complete = all_complete && r.complete;
   }
-  if (g_interrupted) {
+  if (Interrupted()) {
     spdlog::error("interrupted: the trial in progress was ended and kept (capture.json: complete = false)");
     return kExitInterrupted;
   }

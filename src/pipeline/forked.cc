@@ -14,42 +14,15 @@
 #include <vector>
 
 #include "df3d/util/error.h"
+#include "df3d/util/interrupt.h"
 
 namespace df3d::pipeline {
 namespace {
-
-// The signal the parent received, 0 if none. A signal handler can only set a flag.
-std::atomic<int> g_signal{0};  // NOLINT: process-wide by nature (signal handling)
-
-void RecordSignal(int signal) { g_signal.store(signal); }
 
 struct Child {
   int task = 0;
   int fd = -1;          // read end of its pipe
   std::string pending;  // text after the last newline
-};
-
-// Restores the previous SIGINT/SIGTERM handlers when it goes out of scope.
-class SignalScope {
- public:
-  SignalScope() {
-    g_signal.store(0);
-    struct sigaction action {};
-    action.sa_handler = RecordSignal;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~SignalScope() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalScope(const SignalScope&) = delete;
-  SignalScope& operator=(const SignalScope&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
 };
 
 void DeliverLines(Child& child, const ForkedCallbacks& callbacks, bool final) {
@@ -73,14 +46,14 @@ int ExitCode(int status) {
 }  // namespace
 
 bool RunForked(int count, int jobs, const ForkedCallbacks& callbacks) {
-  SignalScope signals;
+  const InterruptScope signals;
   std::map<pid_t, Child> running;
   int next = 0;
   bool interrupted = false;
   while (next < count || !running.empty()) {
-    if (g_signal.load() != 0 && !interrupted) {
+    if (InterruptScope::Received().load() != 0 && !interrupted) {
       interrupted = true;
-      for (const auto& [pid, child] : running) ::kill(pid, g_signal.load());
+      for (const auto& [pid, child] : running) ::kill(pid, InterruptScope::Received().load());
     }
     while (!interrupted && next < count && static_cast<int>(running.size()) < std::max(1, jobs)) {
       int fds[2];

@@ -58,8 +58,9 @@ struct CaptureOptions {
   // A camera that delivers no frame for this long has failed (the first frame may take 2 s more).
   double frame_timeout_s = 1.0;
   FrameWriterOptions writer;
-  // Set from outside (SIGINT) to stop a recording early; it is then marked incomplete.
-  const std::atomic<bool>* interrupt = nullptr;
+  // Nonzero when the recording is to stop early (InterruptScope::Received()); it is then marked
+  // incomplete.
+  const std::atomic<int>* interrupt = nullptr;
 };
 
 // What to record in one trial.
