@@ -137,18 +137,6 @@ struct CameraLoop {
   }
 };
 
-// The indices in [0, expected) that `written` lacks (at most 1000), in order.
-std::vector<std::int64_t> MissingIndices(const std::vector<std::int64_t>& written, std::int64_t expected) {
-  std::vector<std::int64_t> missing;
-  std::size_t next = 0;
-  for (std::int64_t k = 0; k < expected && missing.size() < 1000; ++k) {
-    while (next < written.size() && written[next] < k) ++next;
-    if (next < written.size() && written[next] == k) continue;
-    missing.push_back(k);
-  }
-  return missing;
-}
-
 void WriteFramesCsv(const fs::path& path, const std::vector<WrittenCamera>& written) {
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "camera,index,video_frame,frame_id,timestamp_ns,system_ns\n";
@@ -316,7 +304,7 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
   result.seconds = seconds;
   result.peak_queue_frames = writer.PeakPending();
   std::uint64_t bytes = 0;
-  std::vector<CameraTally> tallies;
+  std::vector<std::int64_t> frames_per_camera;
   for (std::size_t i = 0; i < devices.size(); ++i) {
     CameraRecord record;
     record.id = devices[i]->rig_id();
@@ -327,11 +315,11 @@ TrialResult RecordTrial(const fs::path& experiment, const Rig& rig, const std::s
     record.dropped_indices = MissingIndices(written[i].indices, plan.frames);
     record.bytes = written[i].bytes;
     bytes += record.bytes;
-    tallies.push_back({record.id, record.frames, record.dropped});
+    frames_per_camera.push_back(record.frames);
     result.cameras.push_back(record);
   }
   result.error = failure.message();
-  result.complete = !result.error && AllFramesPresent(tallies, plan.frames);
+  result.complete = !result.error && AllFramesPresent(frames_per_camera, plan.frames);
   result.megabytes_per_s = seconds > 0 ? static_cast<double>(bytes) / 1e6 / seconds : 0.0;
 
   Json json;

@@ -22,9 +22,6 @@ std::int64_t FrameSync::Next(std::uint64_t frame_id, std::uint64_t timestamp_ns)
     const double periods = static_cast<double>(timestamp_ns - last_timestamp_ns_) / options_.period_ns;
     if (periods > options_.gap_periods) step = std::max<std::int64_t>(step, std::llround(periods));
   }
-  for (std::int64_t lost = 1; lost < step; ++lost) {
-    if (dropped_indices_.size() < 1000) dropped_indices_.push_back(index_ + lost);
-  }
   dropped_ += step - 1;
   index_ += step;
   last_id_ = frame_id;
@@ -32,11 +29,22 @@ std::int64_t FrameSync::Next(std::uint64_t frame_id, std::uint64_t timestamp_ns)
   return index_;
 }
 
-bool AllFramesPresent(const std::vector<CameraTally>& tallies, std::int64_t expected) {
-  for (const CameraTally& tally : tallies) {
-    if (tally.frames != expected || tally.dropped != 0) return false;
+std::vector<std::int64_t> MissingIndices(const std::vector<std::int64_t>& written, std::int64_t expected) {
+  std::vector<std::int64_t> missing;
+  std::size_t next = 0;
+  for (std::int64_t k = 0; k < expected && missing.size() < 1000; ++k) {
+    while (next < written.size() && written[next] < k) ++next;
+    if (next < written.size() && written[next] == k) continue;
+    missing.push_back(k);
   }
-  return !tallies.empty();
+  return missing;
+}
+
+bool AllFramesPresent(const std::vector<std::int64_t>& frames_per_camera, std::int64_t expected) {
+  for (const std::int64_t frames : frames_per_camera) {
+    if (frames != expected) return false;
+  }
+  return !frames_per_camera.empty();
 }
 
 }  // namespace df3d::capture

@@ -252,7 +252,6 @@ std::optional<std::string> FrameWriter::Error() const {
   return impl_->error;
 }
 
-int FrameWriter::Pending() const { return impl_->pending.load(); }
 int FrameWriter::PeakPending() const { return impl_->peak_pending.load(); }
 
 std::vector<WrittenCamera> FrameWriter::Finish() {

@@ -20,7 +20,7 @@ TEST(FrameSync, AGapInFrameIdsIsCountedAndNotClosedUp) {
   EXPECT_EQ(sync.Next(2, kPeriod), 1);
   EXPECT_EQ(sync.Next(5, 4 * kPeriod), 4);  // ids 3 and 4 lost
   EXPECT_EQ(sync.dropped(), 2);
-  EXPECT_EQ(sync.dropped_indices(), (std::vector<std::int64_t>{2, 3}));
+  EXPECT_EQ(MissingIndices({0, 1, 4}, 5), (std::vector<std::int64_t>{2, 3}));
 }
 
 TEST(FrameSync, SixteenBitFrameIdsWrapWithoutALoss) {
@@ -49,9 +49,16 @@ TEST(FrameSync, FreeRunningCamerasIgnoreTimestampJitter) {
   EXPECT_EQ(sync.dropped(), 0);
 }
 
+TEST(FrameSync, MissingIndicesAreWhatACameraDidNotWriteUpToTheEnd) {
+  EXPECT_EQ(MissingIndices({0, 2, 3}, 6), (std::vector<std::int64_t>{1, 4, 5}));  // inside and at the end
+  EXPECT_EQ(MissingIndices({}, 3), (std::vector<std::int64_t>{0, 1, 2}));
+  EXPECT_EQ(MissingIndices({0, 1, 2}, 3), std::vector<std::int64_t>{});
+  EXPECT_EQ(MissingIndices({}, 5000).size(), 1000u);  // capped
+}
+
 TEST(FrameSync, TalliesAreCompleteOnlyWithEveryFrameOfEveryCamera) {
-  EXPECT_TRUE(AllFramesPresent({{0, 900, 0}, {1, 900, 0}}, 900));
-  EXPECT_FALSE(AllFramesPresent({{0, 900, 0}, {1, 899, 1}}, 900));
+  EXPECT_TRUE(AllFramesPresent({900, 900}, 900));
+  EXPECT_FALSE(AllFramesPresent({900, 899}, 900));
   EXPECT_FALSE(AllFramesPresent({}, 900));
 }
 

@@ -1,8 +1,7 @@
 #include "df3d/io/experiment.h"
 
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
-
-#include <algorithm>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -130,15 +129,14 @@ TEST(DiscoverExperiment, AFrameMissingEverywhereOrAForeignCamera) {
 
 // capture.json as df3d capture writes it: per camera, frames kept and the indices lost.
 void WriteCaptureJson(const fs::path& root, const std::vector<std::pair<int, std::vector<int>>>& cameras) {
-  std::string list;
-  for (const auto& [frames, lost] : cameras) {
-    std::string lost_list;
-    for (const int i : lost) lost_list += (lost_list.empty() ? "" : ", ") + std::to_string(i);
-    list +=
-        fmt::format("{}{{\"id\": {}, \"frames\": {}, \"dropped_frames\": [{}]}}", list.empty() ? "" : ", ",
-                    list.empty() ? 0 : std::count(list.begin(), list.end(), '{'), frames, lost_list);
+  std::vector<std::string> entries;
+  for (std::size_t id = 0; id < cameras.size(); ++id) {
+    const auto& [frames, lost] = cameras[id];
+    entries.push_back(fmt::format("{{\"id\": {}, \"frames\": {}, \"dropped_frames\": [{}]}}", id, frames,
+                                  fmt::join(lost, ", ")));
   }
-  testing::WriteFile(root / "capture.json", "{\"complete\": false, \"cameras\": [" + list + "]}\n");
+  testing::WriteFile(root / "capture.json",
+                     fmt::format("{{\"complete\": false, \"cameras\": [{}]}}\n", fmt::join(entries, ", ")));
 }
 
 TEST(DiscoverExperiment, ATrialStoppedEarlyGivesTheFramesEveryCameraHas) {

@@ -35,8 +35,6 @@ class FrameSync {
 
   // Frames lost so far between the first and the latest frame.
   std::int64_t dropped() const { return dropped_; }
-  // Indices of the lost frames (first 1000).
-  const std::vector<std::int64_t>& dropped_indices() const { return dropped_indices_; }
 
  private:
   FrameSyncOptions options_;
@@ -44,16 +42,13 @@ class FrameSync {
   std::uint64_t last_timestamp_ns_ = 0;
   std::int64_t index_ = -1;
   std::int64_t dropped_ = 0;
-  std::vector<std::int64_t> dropped_indices_;
 };
 
-// A recording's frames per camera against the number of triggers expected: complete when every
-// camera has every frame.
-struct CameraTally {
-  int camera = 0;
-  std::int64_t frames = 0;   // frames written
-  std::int64_t dropped = 0;  // expected minus written
-};
-bool AllFramesPresent(const std::vector<CameraTally>& tallies, std::int64_t expected);
+// The indices in [0, expected) that `written` (ascending) lacks: a camera's lost frames, the
+// first 1000 of them.
+std::vector<std::int64_t> MissingIndices(const std::vector<std::int64_t>& written, std::int64_t expected);
+
+// A recording is complete when every camera wrote all `expected` frames.
+bool AllFramesPresent(const std::vector<std::int64_t>& frames_per_camera, std::int64_t expected);
 
 }  // namespace df3d::capture

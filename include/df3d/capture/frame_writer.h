@@ -70,8 +70,7 @@ class FrameWriter {
   bool Push(Frame frame);
   // The first error (disk full, queue overflow, a failed write), once there is one.
   std::optional<std::string> Error() const;
-  // Frames queued and not yet written, and the most there ever were.
-  int Pending() const;
+  // The most frames that ever waited in the queue.
   int PeakPending() const;
 
   // Writes what is queued, closes every file and returns what was written per camera, in the
