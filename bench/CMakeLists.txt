@@ -21,3 +21,6 @@ endif()
 
 add_executable(df3d_capture_bench capture_bench.cc)
 target_link_libraries(df3d_capture_bench PRIVATE df3d_capture df3d_warnings fmt::fmt)
+
+add_executable(df3d_tsne_bench tsne_bench.cc)
+target_link_libraries(df3d_tsne_bench PRIVATE df3d_embed df3d_warnings)

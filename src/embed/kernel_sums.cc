@@ -5,6 +5,7 @@
 
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
+#include "vector_loops.h"
 
 namespace df3d {
 namespace {
@@ -102,29 +103,36 @@ KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
   return s;
 }
 
-// Sources bucketed in cells of the short range's size, their coordinates stored cell by cell.
+// Sources bucketed in square cells of half the short range, their coordinates stored cell by
+// cell: the sources within the range of a point are in the 5 x 5 cells around its own.
 void KernelSums::BuildCells() {
-  cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / near_)));
-  cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / near_)));
+  const double cell = near_ / kCellsPerRange;
+  cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / cell)));
+  cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / cell)));
   cell_start_.assign(static_cast<std::size_t>(cells_x_) * cells_y_ + 1, 0);
-  std::vector<int> cell(sources_.rows());
+  std::vector<int> cell_of(sources_.rows());
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    const int cx =
-        std::clamp(static_cast<int>(std::floor((sources_(i, 0) - lo_x_) / near_)), 0, cells_x_ - 1);
-    const int cy =
-        std::clamp(static_cast<int>(std::floor((sources_(i, 1) - lo_y_) / near_)), 0, cells_y_ - 1);
-    cell[i] = cy * cells_x_ + cx;
-    ++cell_start_[cell[i] + 1];
+    cell_of[i] = CellIndex(sources_(i, 0), sources_(i, 1));
+    ++cell_start_[cell_of[i] + 1];
   }
   for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
   std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
   cell_x_.resize(sources_.rows());
   cell_y_.resize(sources_.rows());
+  cell_r2_.resize(sources_.rows());
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    const int k = fill[cell[i]]++;
+    const int k = fill[cell_of[i]]++;
     cell_x_[k] = sources_(i, 0);
     cell_y_[k] = sources_(i, 1);
+    cell_r2_[k] = cell_x_[k] * cell_x_[k] + cell_y_[k] * cell_y_[k];
   }
+}
+
+int KernelSums::CellIndex(double u, double v) const {
+  const double cell = near_ / kCellsPerRange;
+  const int cx = std::clamp(static_cast<int>(std::floor((u - lo_x_) / cell)), 0, cells_x_ - 1);
+  const int cy = std::clamp(static_cast<int>(std::floor((v - lo_y_) / cell)), 0, cells_y_ - 1);
+  return cy * cells_x_ + cx;
 }
 
 double KernelSums::Far(double d2) const {
@@ -137,33 +145,22 @@ double KernelSums::Far(double d2) const {
 
 void KernelSums::AddNear(double u, double v, double* acc) const {
   if (near_ <= 0.0) return;
-  const int cx = static_cast<int>(std::floor((u - lo_x_) / near_));
-  const int cy = static_cast<int>(std::floor((v - lo_y_) / near_));
-  const double r2 = near_ * near_;
-  const double q = 1.0 / (1.0 + r2);
-  const double f0 = q * q, f1 = -2.0 * q * q * q, f2 = 3.0 * q * q * q * q;
-  double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
-  for (int y = std::max(0, cy - 1); y <= std::min(cells_y_ - 1, cy + 1); ++y) {
-    // The three cells of a row are contiguous in the sorted order.
-    const int first = y * cells_x_ + std::max(0, cx - 1),
-              last = y * cells_x_ + std::min(cells_x_ - 1, cx + 1);
-    for (int k = cell_start_[first]; k < cell_start_[last + 1]; ++k) {
-      const double bx = cell_x_[k], by = cell_y_[k];
-      const double d2 = (u - bx) * (u - bx) + (v - by) * (v - by);
-      if (d2 >= r2) continue;
-      const double e = d2 - r2;
-      const double k2 = 1.0 / ((1.0 + d2) * (1.0 + d2));
-      const double w = k2 - (f0 + f1 * e + f2 * e * e);  // K2 minus the grid's smooth kernel
-      a0 += w;
-      a1 += w * bx;
-      a2 += w * by;
-      a3 += w * (bx * bx + by * by);
-    }
+  const int cell = CellIndex(u, v);
+  const int cx = cell % cells_x_, cy = cell / cells_x_;
+  NearKernel kernel;
+  kernel.r2 = near_ * near_;
+  const double q = 1.0 / (1.0 + kernel.r2);
+  kernel.f0 = q * q;
+  kernel.f1 = -2.0 * q * q * q;
+  kernel.f2 = 3.0 * q * q * q * q;
+  constexpr int kReach = kCellsPerRange;
+  for (int y = std::max(0, cy - kReach); y <= std::min(cells_y_ - 1, cy + kReach); ++y) {
+    // The cells of a row are contiguous in the sorted order.
+    const int first = y * cells_x_ + std::max(0, cx - kReach),
+              last = y * cells_x_ + std::min(cells_x_ - 1, cx + kReach);
+    const int begin = cell_start_[first], count = cell_start_[last + 1] - begin;
+    AddNearSums(&cell_x_[begin], &cell_y_[begin], &cell_r2_[begin], count, u, v, kernel, acc);
   }
-  acc[0] += a0;
-  acc[1] += a1;
-  acc[2] += a2;
-  acc[3] += a3;
 }
 
 Sums4 KernelSums::AtSources() const {

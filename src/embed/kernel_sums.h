@@ -21,7 +21,7 @@
 namespace df3d {
 
 struct InterpolationOptions {
-  double box_width = 1.0;   // boxes are at most this wide (embedding units)
+  double box_width = 3.0;   // boxes are at most this wide (embedding units)
   int min_boxes = 50;       // boxes per side at least
   int nodes = 3;            // Lagrange nodes per box and side
   double margin = 0.0;      // extra room around the sources (units), for queries off the sources
@@ -55,6 +55,8 @@ class KernelSums {
   void AddNear(double u, double v, double* acc) const;
   double Far(double d2) const;
   void BuildCells();
+  int CellIndex(double u, double v) const;  // the cell of (u, v), clamped to the grid
+  static constexpr int kCellsPerRange = 2;  // cells of half the short range
 
   InterpolationOptions options_;
   Points2 sources_;  // relative to centre_
@@ -65,11 +67,11 @@ class KernelSums {
   std::vector<std::vector<double>> potential_;  // 4 grids of ny_ x nx_, row = y
   std::vector<Stencil> source_stencils_;
   int threads_ = 0;
-  // The short-range split: radius, and sources sorted by cell of that size.
+  // The short-range split: radius, and sources sorted by cell.
   double near_ = 1.0;
   int cells_x_ = 0, cells_y_ = 0;
-  std::vector<int> cell_start_;          // cells + 1 offsets into cell_x_, cell_y_
-  std::vector<double> cell_x_, cell_y_;  // the sources' coordinates, cell by cell (contiguous)
+  std::vector<int> cell_start_;                    // cells + 1 offsets into cell_x_, cell_y_, cell_r2_
+  std::vector<double> cell_x_, cell_y_, cell_r2_;  // the sources' x, y, |.|^2, cell by cell
 };
 
 }  // namespace df3d

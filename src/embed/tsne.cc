@@ -8,6 +8,7 @@
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
 #include "kernel_sums.h"
+#include "vector_loops.h"
 
 namespace df3d {
 namespace {
@@ -44,14 +45,11 @@ double Gradient(const SparseAffinities& p, const Embedding& y, double exaggerati
   z = std::max(z - static_cast<double>(n), 1e-300);
   ParallelRange(n, options.threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
-      double ax = 0.0, ay = 0.0;
-      for (std::int64_t e = p.row_start[i]; e < p.row_start[i + 1]; ++e) {
-        const int j = p.col[e];
-        const double dx = y(i, 0) - y(j, 0), dy = y(i, 1) - y(j, 1);
-        const double w = p.value[e] / (1.0 + dx * dx + dy * dy);
-        ax += w * dx;
-        ay += w * dy;
-      }
+      double a[2];
+      const std::int64_t first = p.row_start[i];
+      AttractiveForce(y.data(), &p.col[first], &p.value[first], p.row_start[i + 1] - first, y(i, 0), y(i, 1),
+                      a);
+      const double ax = a[0], ay = a[1];
       const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
       const double rx = (u * s(i, 0) - s(i, 1)) / z, ry = (v * s(i, 0) - s(i, 2)) / z;
       gradient(i, 0) = 4.0 * (exaggeration * ax - rx);

@@ -36,16 +36,16 @@ Spectra ClusteredSpectra(int n, int dims, int clusters, double noise, std::uint6
 }
 
 // Relative errors of the interpolated sums against direct ones, over every 7th point of a
-// Gaussian cloud of `sd` units (the grid's boxes are 1 unit or smaller).
+// Gaussian cloud of `sd` units.
 struct SumErrors {
   double s0_median, s0_max, force_rms, z;
 };
-SumErrors InterpolationErrors(double sd) {
+SumErrors InterpolationErrors(double sd, const InterpolationOptions& options = {}) {
   std::mt19937_64 random(3);
   std::normal_distribution<double> normal(0.0, sd);
   Points2 y(3000, 2);
   for (Eigen::Index i = 0; i < y.size(); ++i) y.data()[i] = normal(random);
-  const KernelSums sums(y, {}, 2);
+  const KernelSums sums(y, options, 2);
   const Sums4 s = sums.AtSources();
   const Eigen::Vector2d c = sums.centre();
   std::vector<double> s0;
@@ -85,16 +85,26 @@ SparseAffinities JointP(const Spectra& s, int k, double perplexity) {
 }
 
 TEST(KernelSums, InterpolationMatchesDirectSums) {
+  // The grid alone, as FIt-SNE has it (boxes of at most 1 unit, no near field).
+  InterpolationOptions grid_only;
+  grid_only.box_width = 1.0;
+  grid_only.near_boxes = 0.0;
   // A compact cloud (boxes of 0.4 units): close to exact.
-  const SumErrors compact = InterpolationErrors(3.0);
+  const SumErrors compact = InterpolationErrors(3.0, grid_only);
   EXPECT_LT(compact.s0_max, 0.01);
   EXPECT_LT(compact.force_rms, 0.002);
   EXPECT_LT(compact.z, 1e-4);
-  // A spread one (boxes of 1 unit, FIt-SNE's accuracy): isolated points' own kernel is the worst.
-  const SumErrors spread = InterpolationErrors(15.0);
+  // A spread one (boxes of 1 unit): isolated points' own kernel is the worst.
+  const SumErrors spread = InterpolationErrors(15.0, grid_only);
   EXPECT_LT(spread.s0_median, 0.03);
   EXPECT_LT(spread.force_rms, 0.06);
   EXPECT_LT(spread.z, 0.01);
+  // The defaults: boxes up to 3 units wide, the kernel's peak within 2 boxes summed exactly.
+  // Coarser and yet an order of magnitude closer.
+  const SumErrors split = InterpolationErrors(15.0);
+  EXPECT_LT(split.s0_max, 0.002);
+  EXPECT_LT(split.force_rms, 0.005);
+  EXPECT_LT(split.z, 5e-4);
 }
 
 TEST(KernelSums, OffGridQueriesAreSummedDirectly) {

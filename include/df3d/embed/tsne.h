@@ -23,8 +23,11 @@ struct TsneOptions {
   double final_momentum = 0.8;  // after it
   double min_gain = 0.01;
   // Interpolation: grid boxes are at most this wide (embedding units), at least min_boxes per
-  // side, with `nodes` Lagrange nodes per box and side.
-  double box_width = 1.0;
+  // side, with `nodes` Lagrange nodes per box and side. With the exact near field below the grid
+  // carries only the kernel's smooth tail, so boxes 3 units wide (FIt-SNE uses 1 unit and no
+  // near field) are both faster and more accurate: on 10,000 frames (bench/tsne_bench) KL 1.137
+  // in 6.6 s against 1.154 in 17 s with 1-unit boxes.
+  double box_width = 3.0;
   int min_boxes = 50;
   int nodes = 3;
   // After the exaggeration phase, the kernel's peak within this many boxes is summed exactly
