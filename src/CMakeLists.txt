@@ -73,7 +73,7 @@ endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3 fftw3f)
 add_library(df3d_embed STATIC
-  embed/affinities.cc embed/density.cc embed/joint_angles.cc embed/one_euro.cc embed/fftw_planner.cc embed/grid_convolution.cc embed/kernel_sums.cc
+  embed/affinities.cc embed/cross_products.cc embed/density.cc embed/joint_angles.cc embed/one_euro.cc embed/fftw_planner.cc embed/grid_convolution.cc embed/kernel_sums.cc
   embed/embed.cc embed/map_files.cc embed/reembed.cc embed/tsne.cc embed/vector_loops.cc embed/watershed.cc embed/wavelet.cc)
 target_include_directories(df3d_embed PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/embed)
 target_link_libraries(df3d_embed PUBLIC df3d_io

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "cross_products.h"
 #include "df3d/util/error.h"
 #include "df3d/util/parallel.h"
 
@@ -12,7 +13,7 @@ namespace {
 
 using RowMatrixD = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-constexpr Eigen::Index kBlock = 256;  // queries per matrix product
+constexpr Eigen::Index kBlock = 48;  // queries per matrix product: with 64 references, in L2
 
 }  // namespace
 
@@ -64,20 +65,38 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
   ParallelFor(blocks, options.threads, [&](std::size_t b) {
     const Eigen::Index begin = static_cast<Eigen::Index>(b) * kBlock;
     const Eigen::Index rows = std::min(kBlock, queries.rows() - begin);
-    const Eigen::MatrixXf cross = queries.middleRows(begin, rows) * log_ref.transpose();
-    std::vector<int> order(m);
-    std::vector<double> d(m);
+    std::vector<float> cross(static_cast<std::size_t>(rows * m));
+    CrossProducts(queries, begin, rows, log_ref, cross.data());
+    // The k largest cross terms are the k smallest divergences: kept in a heap whose top is the
+    // smallest kept (earlier references win ties).
+    using Entry = std::pair<float, int>;
+    const auto worse = [](const Entry& a, const Entry& c) {
+      return a.first > c.first || (a.first == c.first && a.second < c.second);
+    };
+    std::vector<Entry> heap;
     for (Eigen::Index r = 0; r < rows; ++r) {
       const Eigen::Index i = begin + r;
-      for (Eigen::Index j = 0; j < m; ++j) d[j] = std::max(0.0, (self(i) - cross(r, j)) * bits);
-      if (options.exclude_self) d[i] = std::numeric_limits<double>::infinity();
-      std::iota(order.begin(), order.end(), 0);
-      const auto by_distance = [&](int a, int c) { return d[a] < d[c] || (d[a] == d[c] && a < c); };
-      std::nth_element(order.begin(), order.begin() + (k - 1), order.end(), by_distance);
-      std::sort(order.begin(), order.begin() + k, by_distance);
+      const float* row = &cross[static_cast<std::size_t>(r * m)];
+      heap.clear();
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (options.exclude_self && j == i) continue;
+        const Entry entry{row[j], static_cast<int>(j)};
+        if (static_cast<int>(heap.size()) < k) {
+          heap.push_back(entry);
+          std::push_heap(heap.begin(), heap.end(), worse);
+        } else if (entry.first > heap.front().first) {
+          std::pop_heap(heap.begin(), heap.end(), worse);
+          heap.back() = entry;
+          std::push_heap(heap.begin(), heap.end(), worse);
+        }
+      }
+      std::vector<std::pair<double, int>> found;
+      found.reserve(heap.size());
+      for (const Entry& e : heap) found.emplace_back(std::max(0.0, (self(i) - e.first) * bits), e.second);
+      std::sort(found.begin(), found.end());
       for (int n = 0; n < k; ++n) {
-        result.index(i, n) = order[n];
-        result.distance(i, n) = d[order[n]];
+        result.index(i, n) = found[n].second;
+        result.distance(i, n) = found[n].first;
       }
     }
   });

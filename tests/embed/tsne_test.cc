@@ -7,7 +7,9 @@
 
 #include <cmath>
 #include <random>
+#include <tuple>
 
+#include "cross_products.h"
 #include "df3d/embed/affinities.h"
 #include "df3d/embed/reembed.h"
 #include "df3d/util/error.h"
@@ -117,6 +119,29 @@ TEST(KernelSums, OffGridQueriesAreSummedDirectly) {
   for (int j = 0; j < 3; ++j)
     s0 += std::pow(1.0 + (Eigen::Vector2d(40.0, -7.0) - y.row(j).transpose()).squaredNorm(), -2.0);
   EXPECT_NEAR(at(0), s0, 1e-12 * s0);
+}
+
+TEST(CrossProducts, MatchNaiveProductsAtEverySizeTheKernelSplits) {
+  // 3 x 4 blocks, leftover queries and references, a reference chunk boundary (64) and leftover
+  // dimensions after the 8-lane loop all occur.
+  std::mt19937_64 random(5);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  for (const auto& [queries, references, dims] :
+       {std::tuple{7, 70, 19}, {3, 4, 8}, {1, 1, 3}, {9, 131, 850}}) {
+    Spectra a(queries + 2, dims), b(references, dims);
+    for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = uniform(random);
+    for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = uniform(random);
+    std::vector<float> out(static_cast<std::size_t>(queries * references), std::nanf(""));
+    CrossProducts(a, 1, queries, b, out.data());
+    for (int q = 0; q < queries; ++q) {
+      for (int r = 0; r < references; ++r) {
+        double direct = 0.0;
+        for (int d = 0; d < dims; ++d) direct += double{a(q + 1, d)} * double{b(r, d)};
+        ASSERT_NEAR(out[static_cast<std::size_t>(q * references + r)], direct, 1e-5 * std::sqrt(dims))
+            << queries << " x " << references << " x " << dims << ": query " << q << ", reference " << r;
+      }
+    }
+  }
 }
 
 TEST(KlNeighbours, MatchesDirectDivergencesInBits) {
