@@ -53,7 +53,10 @@ GridConvolution::~GridConvolution() {
   fftwf_free(quadrant_hat_);
 }
 
-void GridConvolution::SetKernel(const std::function<double(int, int)>& kernel) {
+void GridConvolution::SetKernel(const std::function<double(int, int)>& kernel,
+                                const std::array<double, 2>& key) {
+  if (kernel_key_ == key) return;
+  kernel_key_ = key;
   // Offset n along an axis is never needed (offsets are at most n - 1): it is 0.
   for (int dy = 0; dy <= ny_; ++dy) {
     for (int dx = 0; dx <= nx_; ++dx) {

@@ -6,8 +6,10 @@
 
 #include <fftw3.h>
 
+#include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <tuple>
 #include <vector>
 
@@ -21,7 +23,8 @@ class GridConvolution {
   GridConvolution& operator=(const GridConvolution&) = delete;
 
   // The kernel at offset (dx, dy) in nodes, 0 <= dx < nx, 0 <= dy < ny; even in both axes.
-  void SetKernel(const std::function<double(int, int)>& kernel);
+  // `key` names it (the parameters it depends on): a call with the kernel already set keeps it.
+  void SetKernel(const std::function<double(int, int)>& kernel, const std::array<double, 2>& key);
   // Each grid (ny x nx, row-major) is replaced by its convolution with the kernel; the grids are
   // done in parallel on up to `threads` threads.
   void Convolve(std::vector<std::vector<double>>& grids, int threads);
@@ -36,6 +39,7 @@ class GridConvolution {
   float* quadrant_ = nullptr;           // (ny+1) x (nx+1): the kernel for offsets 0..n
   float* quadrant_hat_ = nullptr;       // its 2D type-I DCT
   std::vector<float> kernel_spectrum_;  // my x hx, real since the kernel is even
+  std::optional<std::array<double, 2>> kernel_key_;
   fftwf_plan kernel_plan_ = nullptr;
   fftwf_plan rows_forward_ = nullptr, columns_forward_ = nullptr;
   fftwf_plan columns_backward_ = nullptr, rows_backward_ = nullptr;

@@ -53,9 +53,13 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   centre_ = 0.5 * (lo + hi);
   sources_ = sources.rowwise() - centre_.transpose();
   // One box size for both axes (the kernel depends on distance), at most box_width, and at
-  // least min_boxes along the longer side.
+  // least min_boxes along the longer side. Below box_width the size is rounded down to a power
+  // of 2^(1/8): as t-SNE's embedding grows, the grid's kernel then changes every few iterations
+  // rather than at every one, and is kept in between.
   const Eigen::Vector2d extent = ((hi - lo).array() + 2.0 * options.margin).max(1e-6).matrix();
-  box_ = std::min(options.box_width, extent.maxCoeff() / options.min_boxes);
+  const double widest = extent.maxCoeff() / options.min_boxes;
+  box_ =
+      widest >= options.box_width ? options.box_width : std::exp2(std::floor(8.0 * std::log2(widest)) / 8.0);
   boxes_x_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.x() / box_ - 1e-9))));
   boxes_y_ = FriendlyBoxes(std::max(1, static_cast<int>(std::ceil(extent.y() / box_ - 1e-9))));
   nx_ = boxes_x_ * options.nodes;
@@ -68,27 +72,36 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   near_ = std::max(options.near_boxes, 0.0) * box_;
   if (near_ > 0.0) BuildCells();
 
-  // Spread the four charges of every source onto the nodes.
-  std::vector<std::vector<double>> charge(4, std::vector<double>(static_cast<std::size_t>(nx_) * ny_, 0.0));
+  // Spread the four charges of every source onto the nodes: the stencils in parallel, then one
+  // charge per task (each grid sums its sources in the same order whatever the threads).
   source_stencils_.resize(sources_.rows());
+  const std::size_t n = static_cast<std::size_t>(sources_.rows());
+  const std::size_t chunks = std::min<std::size_t>(n, 64);
+  ParallelFor(chunks, threads_, [&](std::size_t chunk) {
+    for (std::size_t i = chunk * n / chunks; i < (chunk + 1) * n / chunks; ++i) {
+      source_stencils_[i] = StencilAt(sources_(i, 0), sources_(i, 1));
+    }
+  });
+  std::vector<std::vector<double>> charge(4);
   const int nodes = options.nodes;
-  for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    const double x = sources_(i, 0), y = sources_(i, 1);
-    const Stencil s = StencilAt(x, y);
-    source_stencils_[i] = s;
-    const double q[4] = {1.0, x, y, x * x + y * y};
-    for (int ky = 0; ky < nodes; ++ky) {
-      const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
-      for (int kx = 0; kx < nodes; ++kx) {
-        const double w = s.wx[kx] * s.wy[ky];
-        for (int c = 0; c < 4; ++c) charge[c][row + kx] += w * q[c];
+  ParallelFor(4, threads_, [&](std::size_t c) {
+    std::vector<double>& grid = charge[c];
+    grid.assign(static_cast<std::size_t>(nx_) * ny_, 0.0);
+    for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
+      const double x = sources_(i, 0), y = sources_(i, 1);
+      const double q = c == 0 ? 1.0 : c == 1 ? x : c == 2 ? y : x * x + y * y;
+      const Stencil& s = source_stencils_[i];
+      for (int ky = 0; ky < nodes; ++ky) {
+        const std::size_t row = static_cast<std::size_t>(s.box_y * nodes + ky) * nx_ + s.box_x * nodes;
+        const double wq = s.wy[ky] * q;
+        for (int kx = 0; kx < nodes; ++kx) grid[row + kx] += s.wx[kx] * wq;
       }
     }
-  }
+  });
   GridConvolutionCache local;
   GridConvolution& convolution = (cache ? *cache : local).Get(nx_, ny_, 4);
   const double h = box_ / nodes;
-  convolution.SetKernel([this, h](int dx, int dy) { return Far(h * h * (dx * dx + dy * dy)); });
+  convolution.SetKernel([this, h](int dx, int dy) { return Far(h * h * (dx * dx + dy * dy)); }, {h, near_});
   convolution.Convolve(charge, threads);
   potential_ = std::move(charge);
 }

@@ -22,7 +22,7 @@ namespace df3d {
 
 struct InterpolationOptions {
   double box_width = 3.0;   // boxes are at most this wide (embedding units)
-  int min_boxes = 50;       // boxes per side at least
+  int min_boxes = 32;       // boxes per side at least
   int nodes = 3;            // Lagrange nodes per box and side
   double margin = 0.0;      // extra room around the sources (units), for queries off the sources
   double near_boxes = 2.0;  // the exact short-range part reaches this many boxes (0: grid only)

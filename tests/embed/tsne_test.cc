@@ -87,9 +87,10 @@ SparseAffinities JointP(const Spectra& s, int k, double perplexity) {
 }
 
 TEST(KernelSums, InterpolationMatchesDirectSums) {
-  // The grid alone, as FIt-SNE has it (boxes of at most 1 unit, no near field).
+  // The grid alone, as FIt-SNE has it (boxes of at most 1 unit, at least 50, no near field).
   InterpolationOptions grid_only;
   grid_only.box_width = 1.0;
+  grid_only.min_boxes = 50;
   grid_only.near_boxes = 0.0;
   // A compact cloud (boxes of 0.4 units): close to exact.
   const SumErrors compact = InterpolationErrors(3.0, grid_only);
@@ -102,11 +103,14 @@ TEST(KernelSums, InterpolationMatchesDirectSums) {
   EXPECT_LT(spread.force_rms, 0.06);
   EXPECT_LT(spread.z, 0.01);
   // The defaults: boxes up to 3 units wide, the kernel's peak within 2 boxes summed exactly.
-  // Coarser and yet an order of magnitude closer.
-  const SumErrors split = InterpolationErrors(15.0);
-  EXPECT_LT(split.s0_max, 0.002);
-  EXPECT_LT(split.force_rms, 0.005);
-  EXPECT_LT(split.z, 5e-4);
+  // Coarser, and yet within 0.5 % everywhere.
+  for (const auto& [sd, grid] : {std::pair{3.0, compact}, {15.0, spread}}) {
+    const SumErrors split = InterpolationErrors(sd);
+    EXPECT_LT(split.s0_max, 0.005) << sd;
+    EXPECT_LT(split.s0_max, grid.s0_max) << sd;
+    EXPECT_LT(split.force_rms, 0.005) << sd;
+    EXPECT_LT(split.z, 5e-4) << sd;
+  }
 }
 
 TEST(KernelSums, OffGridQueriesAreSummedDirectly) {

@@ -28,7 +28,7 @@ struct TsneOptions {
   // near field) are both faster and more accurate: on 10,000 frames (bench/tsne_bench) KL 1.137
   // in 6.6 s against 1.154 in 17 s with 1-unit boxes.
   double box_width = 3.0;
-  int min_boxes = 50;
+  int min_boxes = 32;
   int nodes = 3;
   // After the exaggeration phase, the kernel's peak within this many boxes is summed exactly
   // (the grid alone gets local structure wrong; 0: grid only).
