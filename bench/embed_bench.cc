@@ -248,7 +248,7 @@ int main(int argc, char** argv) {
   const double seconds_neighbours = Since(start);
   start = Clock::now();
   const SparseAffinities p =
-      JointAffinities(nn, ConditionalAffinities(nn, defaults.perplexity, args.threads));
+      JointAffinities(nn, ConditionalAffinities(nn, defaults.perplexity, args.threads), args.threads);
   const double seconds_affinities = Since(start);
   start = Clock::now();
   TsneOptions tsne;

@@ -118,59 +118,76 @@ RowMatrixD ConditionalAffinities(const Neighbours& neighbours, double perplexity
     for (int step = 0; step < 200; ++step) {
       w = (-beta * d2).exp();
       const double sum = w.sum();
-      const double entropy = std::log(sum) + beta * (w * d2).sum() / sum;
+      const double mean = (w * d2).sum() / sum;
+      const double entropy = std::log(sum) + beta * mean;
       const double error = entropy - target;
       if (std::abs(error) < 1e-5) break;
-      if (error > 0.0) {  // too flat: sharpen
-        lo = beta;
-        beta = std::isinf(hi) ? beta * 2.0 : 0.5 * (beta + hi);
-      } else {
-        hi = beta;
-        beta = 0.5 * (beta + lo);
-      }
+      (error > 0.0 ? lo : hi) = beta;  // too flat: sharpen; too sharp: flatten
+      // Newton's step (dH/dbeta = -beta Var(d2)) where it stays inside the bracket, else bisection:
+      // a handful of steps instead of bisection's twenty or more.
+      const double variance = (w * d2.square()).sum() / sum - mean * mean;
+      double next = variance > 0.0 ? beta + error / (beta * variance) : -1.0;
+      if (!(next > lo && next < hi)) next = std::isinf(hi) ? beta * 2.0 : 0.5 * (lo + hi);
+      beta = next;
     }
     p.row(i) = (w / w.sum()).transpose();
   });
   return p;
 }
 
-SparseAffinities JointAffinities(const Neighbours& neighbours, const RowMatrixD& conditional) {
+SparseAffinities JointAffinities(const Neighbours& neighbours, const RowMatrixD& conditional, int threads) {
   const int n = static_cast<int>(neighbours.index.rows());
   const Eigen::Index k = neighbours.index.cols();
-  // Each directed edge i->j with p(j|i), and its reverse j->i with the same value.
-  struct Edge {
-    int row, col;
-    double value;
-  };
-  std::vector<Edge> edges;
-  edges.reserve(static_cast<std::size_t>(2 * n * k));
+  // Each directed edge i->j with p(j|i) goes into row i and, reversed, into row j: rows are
+  // bucketed by counting, then each is sorted by column and its pairs (i->j met from both
+  // ends) merged.
+  std::vector<std::int64_t> start(n + 1, 0);
   for (int i = 0; i < n; ++i) {
     for (Eigen::Index e = 0; e < k; ++e) {
       const int j = neighbours.index(i, e);
       DF3D_CHECK(j >= 0 && j < n);
       if (j == i) continue;
-      edges.push_back({i, j, conditional(i, e)});
-      edges.push_back({j, i, conditional(i, e)});
+      ++start[i + 1];
+      ++start[j + 1];
     }
   }
-  std::sort(edges.begin(), edges.end(),
-            [](const Edge& a, const Edge& b) { return a.row < b.row || (a.row == b.row && a.col < b.col); });
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<std::pair<int, double>> edges(static_cast<std::size_t>(start[n]));
+  std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+  for (int i = 0; i < n; ++i) {
+    for (Eigen::Index e = 0; e < k; ++e) {
+      const int j = neighbours.index(i, e);
+      if (j == i) continue;
+      edges[fill[i]++] = {j, conditional(i, e)};
+      edges[fill[j]++] = {i, conditional(i, e)};
+    }
+  }
+  std::vector<std::int64_t> kept(n, 0);  // distinct columns per row
+  ParallelFor(static_cast<std::size_t>(n), threads, [&](std::size_t row) {
+    const auto begin = edges.begin() + start[row], end = edges.begin() + start[row + 1];
+    std::sort(begin, end, [](const auto& a, const auto& b) { return a.first < b.first; });
+    auto out = begin;
+    for (auto e = begin; e != end; ++out) {
+      *out = *e++;
+      while (e != end && e->first == out->first) out->second += (e++)->second;
+    }
+    kept[row] = out - begin;
+  });
   SparseAffinities p;
   p.n = n;
   p.row_start.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) p.row_start[i + 1] = p.row_start[i] + kept[i];
+  p.col.resize(static_cast<std::size_t>(p.row_start[n]));
+  p.value.resize(p.col.size());
   double total = 0.0;
-  for (std::size_t e = 0; e < edges.size();) {
-    std::size_t f = e;
-    double sum = 0.0;
-    while (f < edges.size() && edges[f].row == edges[e].row && edges[f].col == edges[e].col)
-      sum += edges[f++].value;
-    p.col.push_back(edges[e].col);
-    p.value.push_back(sum);
-    ++p.row_start[edges[e].row + 1];
-    total += sum;
-    e = f;
+  for (int i = 0; i < n; ++i) {
+    for (std::int64_t e = 0; e < kept[i]; ++e) {
+      const auto& [col, value] = edges[static_cast<std::size_t>(start[i] + e)];
+      p.col[static_cast<std::size_t>(p.row_start[i] + e)] = col;
+      p.value[static_cast<std::size_t>(p.row_start[i] + e)] = value;
+      total += value;
+    }
   }
-  for (int i = 0; i < n; ++i) p.row_start[i + 1] += p.row_start[i];
   for (double& v : p.value) v /= std::max(total, 1e-300);
   return p;
 }

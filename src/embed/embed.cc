@@ -1,6 +1,7 @@
 #include "df3d/embed/embed.h"
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <chrono>
@@ -41,24 +42,46 @@ void CheckStreams(const std::vector<FeatureStream>& streams, int features) {
   }
 }
 
-// The top two principal axes of `x`'s rows by subspace iteration, as the starting layout of
-// t-SNE (scaled to a standard deviation of 1e-4, as sklearn's "pca" initialisation).
+// The top two principal axes of `x`'s rows, as the starting layout of t-SNE (scaled to a standard
+// deviation of 1e-4, as sklearn's "pca" initialisation). A randomised range finder (Halko et al.
+// 2011: 12 random directions, 4 power iterations, from a fixed seed) in single precision: the
+// centred data are never formed, and each step is one pass over the spectra.
 Embedding PcaStart(const Spectra& x) {
-  const Eigen::RowVectorXd mean = x.cast<double>().colwise().mean();
-  const Eigen::MatrixXd centred = x.cast<double>().rowwise() - mean;
-  Eigen::MatrixXd v = Eigen::MatrixXd::Identity(x.cols(), 2);
-  for (Eigen::Index d = 0; d < x.cols(); ++d) v(d, d % 2) += 1e-3 * ((d * 7919) % 13);
-  for (int it = 0; it < 50; ++it) {
-    const Eigen::MatrixXd w = centred.transpose() * (centred * v);
-    const Eigen::HouseholderQR<Eigen::MatrixXd> qr(w);
-    v = qr.householderQ() * Eigen::MatrixXd::Identity(x.cols(), 2);
-  }
+  constexpr int kDirections = 12, kPowerIterations = 4;
+  const Eigen::RowVectorXf mean = x.cast<double>().colwise().mean().cast<float>();
+  const auto centred_times = [&](const Eigen::MatrixXf& m) {  // (x - 1 mean) m
+    Eigen::MatrixXf r = x * m;
+    r.rowwise() -= mean * m;
+    return r;
+  };
+  const auto centred_transpose_times = [&](const Eigen::MatrixXf& m) {  // (x - 1 mean)^T m
+    Eigen::MatrixXf r = x.transpose() * m;
+    r -= mean.transpose() * m.colwise().sum();
+    return r;
+  };
+  const auto orthonormal = [](const Eigen::MatrixXf& m) {
+    const Eigen::HouseholderQR<Eigen::MatrixXf> qr(m);
+    return Eigen::MatrixXf(qr.householderQ() * Eigen::MatrixXf::Identity(m.rows(), m.cols()));
+  };
+  DF3D_CHECK(x.rows() >= 2 && x.cols() >= 2);
+  const int directions = static_cast<int>(std::min<Eigen::Index>({kDirections, x.rows(), x.cols()}));
+  std::mt19937_64 random(1);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  const Eigen::MatrixXf omega =
+      Eigen::MatrixXf::NullaryExpr(x.cols(), directions, [&] { return normal(random); });
+  Eigen::MatrixXf q = orthonormal(centred_times(omega));
+  for (int it = 0; it < kPowerIterations; ++it)
+    q = orthonormal(centred_times(orthonormal(centred_transpose_times(q))));
+  // x's range is (nearly) spanned by q: the axes are the right singular vectors of q^T x.
+  const Eigen::MatrixXf b = centred_transpose_times(q).transpose();
+  const Eigen::JacobiSVD<Eigen::MatrixXf> svd(b, Eigen::ComputeThinV);
+  Eigen::MatrixXf v = svd.matrixV().leftCols(2);
   for (int c = 0; c < 2; ++c) {  // a deterministic sign: the largest component positive
     Eigen::Index largest;
     v.col(c).cwiseAbs().maxCoeff(&largest);
-    if (v(largest, c) < 0) v.col(c) *= -1.0;
+    if (v(largest, c) < 0) v.col(c) *= -1.0f;
   }
-  Embedding y = centred * v;
+  Embedding y = centred_times(v).cast<double>();
   const double sd = std::sqrt((y.col(0).array() - y.col(0).mean()).square().mean());
   if (sd > 0.0) y *= 1e-4 / sd;
   return y;
@@ -70,8 +93,8 @@ Embedding TsneOf(const Spectra& spectra, const EmbedOptions& options, double* kl
   nn.exclude_self = true;
   nn.threads = options.threads;
   const Neighbours neighbours = KlNeighbours(spectra, spectra, nn);
-  const SparseAffinities p =
-      JointAffinities(neighbours, ConditionalAffinities(neighbours, options.perplexity, options.threads));
+  const SparseAffinities p = JointAffinities(
+      neighbours, ConditionalAffinities(neighbours, options.perplexity, options.threads), options.threads);
   TsneOptions tsne = options.tsne;
   tsne.seed = options.seed;
   tsne.threads = options.threads;

@@ -132,12 +132,10 @@ void KernelSums::BuildCells() {
   std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
   cell_x_.resize(sources_.rows());
   cell_y_.resize(sources_.rows());
-  cell_r2_.resize(sources_.rows());
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
     const int k = fill[cell_of[i]]++;
-    cell_x_[k] = sources_(i, 0);
-    cell_y_[k] = sources_(i, 1);
-    cell_r2_[k] = cell_x_[k] * cell_x_[k] + cell_y_[k] * cell_y_[k];
+    cell_x_[k] = static_cast<float>(sources_(i, 0));
+    cell_y_[k] = static_cast<float>(sources_(i, 1));
   }
 }
 
@@ -160,20 +158,27 @@ void KernelSums::AddNear(double u, double v, double* acc) const {
   if (near_ <= 0.0) return;
   const int cell = CellIndex(u, v);
   const int cx = cell % cells_x_, cy = cell / cells_x_;
+  const double r2 = near_ * near_, q = 1.0 / (1.0 + r2);
   NearKernel kernel;
-  kernel.r2 = near_ * near_;
-  const double q = 1.0 / (1.0 + kernel.r2);
-  kernel.f0 = q * q;
-  kernel.f1 = -2.0 * q * q * q;
-  kernel.f2 = 3.0 * q * q * q * q;
+  kernel.r2 = static_cast<float>(r2);
+  kernel.f0 = static_cast<float>(q * q);
+  kernel.f1 = static_cast<float>(-2.0 * q * q * q);
+  kernel.f2 = static_cast<float>(3.0 * q * q * q * q);
+  // Sums of w, w d, w |d|^2 over offsets d = b - (u, v), turned into sums of w, w b, w |b|^2.
+  double local[4] = {0.0, 0.0, 0.0, 0.0};
   constexpr int kReach = kCellsPerRange;
   for (int y = std::max(0, cy - kReach); y <= std::min(cells_y_ - 1, cy + kReach); ++y) {
     // The cells of a row are contiguous in the sorted order.
     const int first = y * cells_x_ + std::max(0, cx - kReach),
               last = y * cells_x_ + std::min(cells_x_ - 1, cx + kReach);
     const int begin = cell_start_[first], count = cell_start_[last + 1] - begin;
-    AddNearSums(&cell_x_[begin], &cell_y_[begin], &cell_r2_[begin], count, u, v, kernel, acc);
+    AddNearSums(&cell_x_[begin], &cell_y_[begin], count, static_cast<float>(u), static_cast<float>(v), kernel,
+                local);
   }
+  acc[0] += local[0];
+  acc[1] += u * local[0] + local[1];
+  acc[2] += v * local[0] + local[2];
+  acc[3] += (u * u + v * v) * local[0] + 2.0 * (u * local[1] + v * local[2]) + local[3];
 }
 
 Sums4 KernelSums::AtSources() const {

@@ -70,8 +70,8 @@ class KernelSums {
   // The short-range split: radius, and sources sorted by cell.
   double near_ = 1.0;
   int cells_x_ = 0, cells_y_ = 0;
-  std::vector<int> cell_start_;                    // cells + 1 offsets into cell_x_, cell_y_, cell_r2_
-  std::vector<double> cell_x_, cell_y_, cell_r2_;  // the sources' x, y, |.|^2, cell by cell
+  std::vector<int> cell_start_;         // cells + 1 offsets into cell_x_, cell_y_
+  std::vector<float> cell_x_, cell_y_;  // the sources' coordinates, cell by cell
 };
 
 }  // namespace df3d

@@ -30,8 +30,10 @@ InterpolationOptions Interpolation(const TsneOptions& options, double exaggerati
 }
 
 // The gradient of KL(exaggeration * P || Q) with respect to the embedding, and Q's normaliser Z.
-double Gradient(const SparseAffinities& p, const Embedding& y, double exaggeration,
-                const TsneOptions& options, GridConvolutionCache& cache, Embedding& gradient) {
+// `p_float` is p.value in single precision.
+double Gradient(const SparseAffinities& p, const std::vector<float>& p_float, const Embedding& y,
+                double exaggeration, const TsneOptions& options, GridConvolutionCache& cache,
+                Embedding& gradient) {
   const KernelSums sums(y, Interpolation(options, exaggeration), options.threads, &cache);
   const Sums4 s = sums.AtSources();
   const Eigen::Vector2d centre = sums.centre();
@@ -43,12 +45,14 @@ double Gradient(const SparseAffinities& p, const Embedding& y, double exaggerati
     z += (1.0 + u * u + v * v) * s(i, 0) - 2.0 * (u * s(i, 1) + v * s(i, 2)) + s(i, 3);
   }
   z = std::max(z - static_cast<double>(n), 1e-300);
+  // The attraction in single precision: offsets between neighbours, and half the memory traffic.
+  const Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor> yf = y.cast<float>();
   ParallelRange(n, options.threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       double a[2];
       const std::int64_t first = p.row_start[i];
-      AttractiveForce(y.data(), &p.col[first], &p.value[first], p.row_start[i + 1] - first, y(i, 0), y(i, 1),
-                      a);
+      AttractiveForce(yf.data(), &p.col[first], &p_float[first], p.row_start[i + 1] - first, yf(i, 0),
+                      yf(i, 1), a);
       const double ax = a[0], ay = a[1];
       const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
       const double rx = (u * s(i, 0) - s(i, 1)) / z, ry = (v * s(i, 0) - s(i, 2)) / z;
@@ -110,6 +114,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
     for (Eigen::Index i = 0; i < y.size(); ++i) y.data()[i] = normal(random);
   }
   Embedding gradient(p.n, 2);
+  const std::vector<float> p_float(p.value.begin(), p.value.end());
   GridConvolutionCache cache;
   // Two phases as in sklearn, each starting with fresh momentum and gains.
   double z = 1.0;
@@ -120,7 +125,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
     Descent descent(p.n);
     for (; iteration < end; ++iteration) {
       const double exaggeration = exaggerated ? options.early_exaggeration : 1.0;
-      z = Gradient(p, y, exaggeration, options, cache, gradient);
+      z = Gradient(p, p_float, y, exaggeration, options, cache, gradient);
       descent.Step(y, gradient, exaggerated ? options.momentum : options.final_momentum, learning_rate,
                    options.min_gain);
       if (progress && (iteration + 1) % 50 == 0) progress(iteration + 1);
@@ -128,7 +133,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
   }
   if (report) {
     // The normaliser of the final embedding, not of the one before the last step.
-    z = Gradient(p, y, 1.0, options, cache, gradient);
+    z = Gradient(p, p_float, y, 1.0, options, cache, gradient);
     report->kl_divergence = KlWithNormaliser(p, y, z);
     report->iterations = iteration;
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -56,6 +56,7 @@ struct SparseAffinities {
 };
 SparseAffinities JointAffinities(
     const Neighbours& neighbours,
-    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& conditional);
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& conditional,
+    int threads = 0);
 
 }  // namespace df3d
