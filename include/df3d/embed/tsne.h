@@ -26,9 +26,9 @@ struct TsneOptions {
   // side, with `nodes` Lagrange nodes per box and side. With the exact near field below the grid
   // carries only the kernel's smooth tail, so boxes 3 units wide (FIt-SNE uses 1 unit and no
   // near field) are both faster and more accurate: on 10,000 frames (bench/tsne_bench) KL 1.137
-  // in 6.6 s against 1.154 in 17 s with 1-unit boxes.
+  // against 1.154 with 1-unit boxes, in a third of the time.
   double box_width = 3.0;
-  int min_boxes = 32;
+  int min_boxes = 32;  // FIt-SNE: 50; fewer boxes, a wider exact near field while the map is small
   int nodes = 3;
   // After the exaggeration phase, the kernel's peak within this many boxes is summed exactly
   // (the grid alone gets local structure wrong; 0: grid only).
