@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Times `df3d synth` on a whole optogenetic trial (900 frames x 7 cameras, images and candidate
-# detections) and on the truth alone, and redraws bench/synth_vs_real.png: the real sample and
-# the synthetic fly, same cameras, side by side (left real, right synthetic; cameras 1, 5, 3).
+# detections) and on the truth alone (depth-tested at the joints' pixels only), and redraws
+# bench/synth_vs_real.png: the real sample and the synthetic fly, same cameras, side by side
+# (left real, right synthetic; cameras 1, 5, 3).
 #   bench/synth_bench.sh [build/release/df3d]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -51,8 +51,9 @@ struct Hit {
   double shade = 0.0;
 };
 
-// Nearest t > 0 with |inverse (t d - c)| = 1, or -1.
-double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
+// Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (`inline` here and below: called per pixel
+// from two places, where GCC would otherwise stop inlining them, 20 % of the render time.)
+inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
   const Eigen::Vector3d md = e.inverse * d;
   const Eigen::Vector3d mc = e.inverse * e.centre;
   const double a = md.squaredNorm(), b = -2.0 * md.dot(mc), c = mc.squaredNorm() - 1.0;
@@ -64,7 +65,7 @@ double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen
 }
 
 // Ray (origin 0, unit direction d) against a capsule; distance along d or -1.
-double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
+inline double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
   const Eigen::Vector3d ba = cap.b - cap.a, oa = -cap.a;
   const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa), oaoa = oa.dot(oa);
   const double r2 = cap.radius * cap.radius;
@@ -168,16 +169,33 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
   }
 }
 
+// The ray through pixel (x, y), with z = 1 (synthetic cameras have no distortion).
+inline Eigen::Vector3d Ray(const Camera& camera, int x, int y) {
+  return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
+                         (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
+}
+
+CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
+  return {camera.WorldToCamera(e.centre), (rotation * e.axes).inverse(), e.part, e.albedo};
+}
+
+CamCapsule InCamera(const Camera& camera, const Capsule& c) {
+  return {camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.albedo};
+}
+
+cv::Rect EllipsoidFootprint(const Camera& camera, const Ellipsoid& e, const CamEllipsoid& ce) {
+  return Footprint(camera, ce.centre, e.axes.colwise().norm().maxCoeff());
+}
+
+cv::Rect CapsuleFootprint(const Camera& camera, const CamCapsule& cc) {
+  return Footprint(camera, cc.a, cc.radius) | Footprint(camera, cc.b, cc.radius);
+}
+
 // Draws the fly over what is there, nearest surface first.
 void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, cv::Mat& shade,
              cv::Mat& depth) {
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
-  const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
-  const auto ray = [&](int x, int y) {
-    return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
-                           (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
-  };
   const auto write = [&](int x, int y, double z, double value) {
     float& d = depth.at<float>(y, x);
     if (z < d) {
@@ -187,12 +205,11 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
   };
 
   for (const Ellipsoid& e : fly.ellipsoids) {
-    const CamEllipsoid ce{to_camera(e.centre), (rotation * e.axes).inverse(), e.part, e.albedo};
-    const double radius = e.axes.colwise().norm().maxCoeff();
-    const cv::Rect box = Footprint(camera, ce.centre, radius);
+    const CamEllipsoid ce = InCamera(camera, rotation, e);
+    const cv::Rect box = EllipsoidFootprint(camera, e, ce);
     for (int y = box.y; y < box.y + box.height; ++y) {
       for (int x = box.x; x < box.x + box.width; ++x) {
-        const Eigen::Vector3d d = ray(x, y);
+        const Eigen::Vector3d d = Ray(camera, x, y);
         Eigen::Vector3d unit;
         const double t = IntersectEllipsoid(ce, d, &unit);
         if (t <= 0.0 || t * d.z() >= depth.at<float>(y, x)) continue;
@@ -214,11 +231,11 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
   }
 
   for (const Capsule& c : fly.capsules) {
-    const CamCapsule cc{to_camera(c.a), to_camera(c.b), c.radius, c.albedo};
-    const cv::Rect box = Footprint(camera, cc.a, c.radius) | Footprint(camera, cc.b, c.radius);
+    const CamCapsule cc = InCamera(camera, c);
+    const cv::Rect box = CapsuleFootprint(camera, cc);
     for (int y = box.y; y < box.y + box.height; ++y) {
       for (int x = box.x; x < box.x + box.width; ++x) {
-        const Eigen::Vector3d d = ray(x, y);
+        const Eigen::Vector3d d = Ray(camera, x, y);
         const Eigen::Vector3d unit_d = d.normalized();
         Eigen::Vector3d normal;
         const double t = IntersectCapsule(cc, unit_d, &normal);
@@ -257,19 +274,59 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   return {b.image, b.depth};
 }
 
+std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
+                                           const std::vector<cv::Point>& pixels) const {
+  std::vector<float> depth;
+  depth.reserve(pixels.size());
+  for (const cv::Point& p : pixels) depth.push_back(background_depth_.at<float>(p.y, p.x));
+  // As DrawFly, at the given pixels only: the nearest surface whose footprint holds the pixel.
+  const Eigen::Matrix3d rotation = camera_.RotationMatrix();
+  for (const Ellipsoid& e : fly.ellipsoids) {
+    const CamEllipsoid ce = InCamera(camera_, rotation, e);
+    const cv::Rect box = EllipsoidFootprint(camera_, e, ce);
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      if (!box.contains(pixels[k])) continue;
+      const Eigen::Vector3d d = Ray(camera_, pixels[k].x, pixels[k].y);
+      Eigen::Vector3d unit;
+      const double t = IntersectEllipsoid(ce, d, &unit);
+      if (t > 0.0 && t * d.z() < depth[k]) depth[k] = static_cast<float>(t * d.z());
+    }
+  }
+  for (const Capsule& c : fly.capsules) {
+    const CamCapsule cc = InCamera(camera_, c);
+    const cv::Rect box = CapsuleFootprint(camera_, cc);
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      if (!box.contains(pixels[k])) continue;
+      const Eigen::Vector3d unit_d = Ray(camera_, pixels[k].x, pixels[k].y).normalized();
+      Eigen::Vector3d normal;
+      const double t = IntersectCapsule(cc, unit_d, &normal);
+      if (t > 0.0 && t * unit_d.z() < depth[k]) depth[k] = static_cast<float>(t * unit_d.z());
+    }
+  }
+  return depth;
+}
+
 View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& options, std::uint64_t seed) {
   RenderBuffers buffers;
   View view = CameraRenderer(camera, scene, options).Render(scene.fly, seed, &buffers);
   return {view.image.clone(), view.depth.clone()};
 }
 
-bool IsVisible(const Camera& camera, const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance) {
-  const Eigen::Vector3d p = camera.WorldToCamera(point);
-  if (p.z() <= 0.0) return false;
+std::optional<cv::Point> VisibilityPixel(const Camera& camera, const Eigen::Vector3d& point) {
+  if (camera.WorldToCamera(point).z() <= 0.0) return std::nullopt;
   const Eigen::Vector2d pixel = camera.Project(point);
   const int x = static_cast<int>(std::lround(pixel.x())), y = static_cast<int>(std::lround(pixel.y()));
-  if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) return false;
-  return depth.at<float>(y, x) >= p.z() - tolerance;
+  if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) return std::nullopt;
+  return cv::Point(x, y);
+}
+
+bool IsVisible(const Camera& camera, float depth, const Eigen::Vector3d& point, double tolerance) {
+  return depth >= camera.WorldToCamera(point).z() - tolerance;
+}
+
+bool IsVisible(const Camera& camera, const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance) {
+  const std::optional<cv::Point> pixel = VisibilityPixel(camera, point);
+  return pixel && IsVisible(camera, depth.at<float>(pixel->y, pixel->x), point, tolerance);
 }
 
 }  // namespace df3d::synth

@@ -112,8 +112,8 @@ SynthSummary RunSynth(const SynthOptions& options) {
   truth.pixel.resize(static_cast<std::size_t>(frames) * cameras * truth.joints);
   truth.visible.assign(truth.pixel.size(), 0);
 
-  // Render (or only depth-test) every view. Images: (frame, camera) pairs in parallel; videos:
-  // one camera per thread, frames in order.
+  // Render every view (or, without images, depth-test the joints' pixels only). Images and
+  // truth alone: (frame, camera) pairs in parallel; videos: one camera per thread, frames in order.
   ProgressBar progress("synth", static_cast<std::size_t>(frames) * cameras);
   const Scene still = MakeScene(fly.Geometry(StandingPose()), fly, body);
   std::vector<CameraRenderer> renderers;
@@ -136,6 +136,25 @@ SynthSummary RunSynth(const SynthOptions& options) {
   const auto render = [&](int f, int c, const std::function<void(const cv::Mat&)>& use) {
     const Camera& camera = truth_cameras.cameras[c];
     const Scene scene = MakeScene(fly.Geometry(poses[f]), fly, body);
+    if (!options.images) {
+      // Truth only: the depth at the joints' pixels, nothing drawn (the same visibility).
+      std::vector<cv::Point> pixels;
+      std::vector<int> joints;
+      for (int j = 0; j < truth.joints; ++j) {
+        truth.pixel[truth.Index(f, c, j)] = camera.Project(keypoints[f][j]);
+        if (const auto pixel = VisibilityPixel(camera, keypoints[f][j])) {
+          pixels.push_back(*pixel);
+          joints.push_back(j);
+        }
+      }
+      const std::vector<float> depth = renderers[c].DepthAt(scene.fly, pixels);
+      for (std::size_t k = 0; k < joints.size(); ++k) {
+        truth.visible[truth.Index(f, c, joints[k])] =
+            IsVisible(camera, depth[k], keypoints[f][joints[k]], kVisibilityToleranceMm);
+      }
+      progress.Advance();
+      return;
+    }
     auto buffers = acquire();
     const View view = renderers[c].Render(scene.fly, FrameSeed(options.seed, f, c), buffers.get());
     for (int j = 0; j < truth.joints; ++j) {

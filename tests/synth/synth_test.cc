@@ -199,6 +199,29 @@ TEST(Synth, DistalArgmaxIsWrongTenToTwentyPercentOfTheTime) {
   EXPECT_LT(static_cast<double>(proximal_wrong) / proximal, 0.05);
 }
 
+TEST(Synth, TruthWithoutImagesIsTheRenderedOnes) {
+  // --no-images depth-tests the joints' pixels only; the visibility must be the rendered one.
+  testing::TempDir dir;
+  SynthOptions options;
+  options.frames = 6;
+  options.seed = 3;
+  options.behaviour = "groom";  // front legs in front of the head: occlusion in most cameras
+  options.out = dir / "rendered";
+  RunSynth(options);
+  options.out = dir / "truth_only";
+  options.images = false;
+  RunSynth(options);
+  EXPECT_FALSE(fs::exists(dir / "truth_only" / "images"));
+  for (const char* file : {"truth/points2d.csv", "truth/points3d.csv"}) {
+    EXPECT_EQ(HashFile(dir / "rendered" / file), HashFile(dir / "truth_only" / file)) << file;
+  }
+  int hidden_in_image = 0;
+  for (const auto& r : ReadTruth2D(dir / "truth_only" / "truth" / "points2d.csv")) {
+    hidden_in_image += !r.visible && r.x >= 0 && r.y >= 0 && r.x < 960 && r.y < 480;
+  }
+  EXPECT_GT(hidden_in_image, 50);  // occluded, not merely outside the image
+}
+
 TEST(Synth, SameSeedSameExperimentAndVideosWork) {
   testing::TempDir dir;
   SynthOptions options;

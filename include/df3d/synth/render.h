@@ -4,6 +4,9 @@
 
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+#include <optional>
+#include <vector>
 
 #include "df3d/geometry/camera.h"
 #include "df3d/synth/scene.h"
@@ -36,6 +39,9 @@ class CameraRenderer {
   // `fly` in world coordinates; the noise is a function of `seed` only. The view's images live
   // in `buffers` until its next use.
   View Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const;
+  // Render(fly, ...).depth at the given pixels only (inside the image), without drawing: the
+  // visibility test of a recording without images.
+  std::vector<float> DepthAt(const FlyGeometry& fly, const std::vector<cv::Point>& pixels) const;
 
  private:
   Camera camera_;
@@ -52,5 +58,9 @@ View RenderView(const Camera& camera, const Scene& scene, const RenderOptions& o
 // A point is visible when it projects inside the image and no surface is more than `tolerance`
 // (mm) in front of it.
 bool IsVisible(const Camera& camera, const cv::Mat& depth, const Eigen::Vector3d& point, double tolerance);
+// The same in two steps: the pixel a point is tested at (none when it is behind the camera or
+// outside the image), and the test against the depth there.
+std::optional<cv::Point> VisibilityPixel(const Camera& camera, const Eigen::Vector3d& point);
+bool IsVisible(const Camera& camera, float depth, const Eigen::Vector3d& point, double tolerance);
 
 }  // namespace df3d::synth
