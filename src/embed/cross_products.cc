@@ -18,6 +18,22 @@ using V8 = float __attribute__((vector_size(32)));
 constexpr Eigen::Index kLanes = 8;
 constexpr Eigen::Index kReferenceChunk = 64;  // references kept in L2 while a block of queries passes
 
+// One product a . b of `dims` values: the kernel's leftovers.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) float Dot(const float* a, const float* b,
+                                                                      Eigen::Index dims) {
+  const Eigen::Index vector_end = dims / kLanes * kLanes;
+  V8 c = {};
+  for (Eigen::Index d = 0; d < vector_end; d += kLanes) {
+    V8 x, y;
+    DF3D_LOAD8(x, a + d);
+    DF3D_LOAD8(y, b + d);
+    c += x * y;
+  }
+  float t = DF3D_TOTAL8(c);
+  for (Eigen::Index d = vector_end; d < dims; ++d) t += a[d] * b[d];
+  return t;
+}
+
 __attribute__((target_clones("arch=x86-64-v3", "default"))) void Kernel(const float* a, Eigen::Index qa,
                                                                         const float* b, Eigen::Index m,
                                                                         Eigen::Index dims, float* out,
@@ -71,43 +87,16 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void Kernel(const fl
         }
         for (int i = 0; i < 3; ++i) std::copy(t[i], t[i] + 4, out + (q + i) * out_stride + r);
       }
-      // The chunk's last references, one at a time.
+      // The chunk's last references, one product at a time.
       for (; r < r_end; ++r) {
-        const float* b0 = b + r * stride;
-        V8 c0 = {}, c1 = {}, c2 = {};
-        for (Eigen::Index d = 0; d < vector_end; d += kLanes) {
-          V8 x0, x1, x2, y;
-          DF3D_LOAD8(x0, a0 + d);
-          DF3D_LOAD8(x1, a1 + d);
-          DF3D_LOAD8(x2, a2 + d);
-          DF3D_LOAD8(y, b0 + d);
-          c0 += x0 * y;
-          c1 += x1 * y;
-          c2 += x2 * y;
-        }
-        float t[3] = {DF3D_TOTAL8(c0), DF3D_TOTAL8(c1), DF3D_TOTAL8(c2)};
-        for (Eigen::Index d = vector_end; d < dims; ++d) {
-          for (int i = 0; i < 3; ++i) t[i] += a0[i * stride + d] * b0[d];
-        }
-        for (int i = 0; i < 3; ++i) out[(q + i) * out_stride + r] = t[i];
+        for (int i = 0; i < 3; ++i)
+          out[(q + i) * out_stride + r] = Dot(a0 + i * stride, b + r * stride, dims);
       }
     }
-    // The last queries, one at a time.
+    // The last queries, likewise.
     for (; q < qa; ++q) {
-      const float* a0 = a + q * stride;
-      for (Eigen::Index r = r0; r < r_end; ++r) {
-        const float* b0 = b + r * stride;
-        V8 c = {};
-        for (Eigen::Index d = 0; d < vector_end; d += kLanes) {
-          V8 x, y;
-          DF3D_LOAD8(x, a0 + d);
-          DF3D_LOAD8(y, b0 + d);
-          c += x * y;
-        }
-        float t = DF3D_TOTAL8(c);
-        for (Eigen::Index d = vector_end; d < dims; ++d) t += a0[d] * b0[d];
-        out[q * out_stride + r] = t;
-      }
+      for (Eigen::Index r = r0; r < r_end; ++r)
+        out[q * out_stride + r] = Dot(a + q * stride, b + r * stride, dims);
     }
   }
 }

@@ -4,12 +4,13 @@
 // onto a regular grid with Lagrange weights, convolved with the kernel by FFT, and interpolated
 // back. O(N + G log G) instead of O(N^2).
 //
-// The kernel's sharp peak is what interpolation on a grid of 1/3-unit nodes gets wrong, and what
-// fixes t-SNE's local structure. So the kernel is split, as Ewald sums split the Coulomb
-// potential: on the grid goes a smooth kernel, equal to K2 beyond a radius r (near_boxes boxes) and
-// a quadratic in |a - b|^2 inside it (matching K2's value, slope and curvature at r), and the
-// difference, nonzero only within r, is summed exactly over the neighbours found in a cell list.
-// Private to the embed module.
+// The kernel's sharp peak is what interpolation on a grid gets wrong, and what fixes t-SNE's
+// local structure. So the kernel is split, as Ewald sums split the Coulomb potential: on the grid
+// goes a smooth kernel, equal to K2 beyond a radius r (near_boxes boxes) and a quadratic in
+// |a - b|^2 inside it (matching K2's value, slope and curvature at r), and the difference, nonzero
+// only within r, is summed exactly (single precision, on offsets) over the neighbours found in a
+// cell list. With the peak taken out, the grid can be coarse: what matters is the node spacing
+// relative to r (1/6 by default). Private to the embed module.
 #pragma once
 
 #include <Eigen/Core>
