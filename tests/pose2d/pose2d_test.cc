@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <random>
 
@@ -157,16 +158,45 @@ TEST_F(Pose2dTest, HeatmapsAreWrittenOnRequestInImageOrientation) {
   Run(root, options);
   const NpyArray h = ReadNpy(root / "df3d" / "pose2d" / "heatmaps.npy");
   ASSERT_EQ(h.shape, (std::vector<std::size_t>{7, kFrames, kJoints, 64, 128}));
-  const NpyArray a = ReadNpy(root / "df3d" / "pose2d" / "candidates.npy");
-  // The brightest pixel of camera 4's map of LF_coxa_femur is where its candidate 0 is.
-  const int joint = 20;
-  const std::uint8_t* map = h.data<std::uint8_t>() + ((4 * kFrames + 0) * kJoints + joint) * 64 * 128;
-  const auto best = std::max_element(map, map + 64 * 128) - map;
-  const float* p = Candidate(a, 4, 0, joint);
-  if (map[best] > 20) {  // a random network may give a flat map
-    EXPECT_NEAR((best % 128 + 0.5) * 7.5 - 0.5, p[0], 8.0);
-    EXPECT_NEAR((best / 128 + 0.5) * 7.5 - 0.5, p[1], 8.0);
+  const auto map = [&](int camera, int frame, int joint) {
+    return h.data<std::uint8_t>() + ((camera * kFrames + frame) * kJoints + joint) * 64 * 128;
+  };
+  // Camera 4 (mirrored, image flip(I)) runs the network on I, as camera 0 does: its L maps, in
+  // its image's orientation, are camera 0's R maps flipped left to right, value for value.
+  const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
+  const std::vector<int>& mirror = setup.skeleton.mirror();
+  int compared = 0, brightest = 0;
+  for (int f = 0; f < kFrames; ++f) {
+    for (int m = 0; m < 19; ++m) {
+      if (!setup.visible(0, m) || !setup.visible(4, mirror[m])) continue;
+      const std::uint8_t *right = map(0, f, m), *left = map(4, f, mirror[m]);
+      for (int y = 0; y < 64; ++y) {
+        for (int x = 0; x < 128; ++x) {
+          ASSERT_EQ(left[y * 128 + x], right[y * 128 + 127 - x]) << "frame " << f << " joint " << m;
+        }
+      }
+      brightest = std::max<int>(brightest, *std::max_element(right, right + 64 * 128));
+      ++compared;
+    }
   }
+  EXPECT_GT(compared, 20);
+  EXPECT_GT(brightest, 0) << "every map is empty: nothing was compared";
+  // And a map's brightest pixel is where the joint's candidate 0 is (camera 0, the unflipped
+  // pass): heatmap pixel centres are 7.5 image pixels apart.
+  const NpyArray a = ReadNpy(root / "df3d" / "pose2d" / "candidates.npy");
+  int located = 0;
+  for (int m = 0; m < 19; ++m) {
+    if (!setup.visible(0, m)) continue;
+    const std::uint8_t* m0 = map(0, 0, m);
+    const auto best = std::max_element(m0, m0 + 64 * 128) - m0;
+    // A flat or saturated map has no single brightest place.
+    if (m0[best] < 20 || std::count(m0, m0 + 64 * 128, m0[best]) > 1) continue;
+    const float* p = Candidate(a, 0, 0, m);
+    EXPECT_NEAR((best % 128 + 0.5) * 7.5 - 0.5, p[0], 8.0) << m;
+    EXPECT_NEAR((best / 128 + 0.5) * 7.5 - 0.5, p[1], 8.0) << m;
+    ++located;
+  }
+  EXPECT_GT(located, 0);
 }
 
 TEST_F(Pose2dTest, ImagesOfAnotherSizeAreResizedWithAWarning) {
