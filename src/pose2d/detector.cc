@@ -8,6 +8,7 @@
 
 #include "df3d/util/error.h"
 #include "hourglass.h"
+#include "input_plane.h"
 
 namespace df3d {
 
@@ -70,11 +71,7 @@ Heatmaps Detector::Run(const std::vector<cv::Mat>& images) {
       ThrowInputError("detector: image {} of the batch is {}x{} type {} (expected {}x{} 8-bit grey)", i,
                       image.cols, image.rows, image.type(), w, h);
     }
-    for (int r = 0; r < h; ++r) {
-      const std::uint8_t* src = image.ptr<std::uint8_t>(r);
-      float* row = dst + (static_cast<std::size_t>(i) * h + r) * w;
-      for (int c = 0; c < w; ++c) row[c] = src[c] * (1.0f / 255.0f) - mean;
-    }
+    pose2d::WriteInputPlane(image, mean, dst + static_cast<std::size_t>(i) * h * w);
   }
   torch::Tensor input = grey.expand({n, 3, h, w}).to(impl_->device);
   input =

@@ -16,6 +16,7 @@
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
 #include "hourglass.h"
+#include "input_plane.h"
 
 namespace df3d {
 namespace {
@@ -48,11 +49,7 @@ class Loader {
       const cv::Mat image = readers_[ex.experiment]->Read(ex.camera, ex.frame);
       b.prepared.push_back(PrepareExample(image, ex, info, augment, rng));
       const cv::Mat& in = b.prepared.back().input;
-      float* dst = grey.data_ptr<float>() + static_cast<std::size_t>(i) * in_h * in_w;
-      for (int r = 0; r < in_h; ++r) {
-        const std::uint8_t* src = in.ptr<std::uint8_t>(r);
-        for (int c = 0; c < in_w; ++c) dst[r * in_w + c] = src[c] * (1.0f / 255.0f) - mean;
-      }
+      pose2d::WriteInputPlane(in, mean, grey.data_ptr<float>() + static_cast<std::size_t>(i) * in_h * in_w);
       GaussianTargets(b.prepared.back(), map_h, map_w, sigma,
                       b.target.data_ptr<float>() + static_cast<std::size_t>(i) * joints * map_h * map_w,
                       b.weight.data_ptr<float>() + static_cast<std::size_t>(i) * joints);
