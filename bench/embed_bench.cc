@@ -3,7 +3,8 @@
 //   a. the trials, their 3D keypoints with 0.01 noise and their 34 joint angles;
 //   b. t-SNE of 10,000 frames phase by phase, with the kNN distances, P and the embedding written
 //      for bench/embed_reference.py (sklearn on the very same distances);
-//   c. the whole pipeline (BuildMap) and how well its regions match the true behaviours;
+//   c. the whole pipeline (BuildMap), how well its regions match the true behaviours, and whether
+//      a frame's nearest neighbour from another fly does the same behaviour;
 //   d. 2D poses of cameras 1-3 against 3D angles: are the maps' regions camera-enriched?
 //
 //   df3d_embed_bench OUT_DIR [--flies N (multiple of 3, default 12)] [--threads T (default 2)]
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
@@ -134,6 +136,43 @@ double CameraEnrichment(const std::vector<FeatureStream>& streams, const EmbedRe
     total += frames;
   }
   return total > 0 ? weighted / total : std::nan("");
+}
+
+// Of the stimulation frames, the share whose nearest frame on the map from another fly (another
+// trial) does the same behaviour, and the share expected by chance (the other flies' behaviour
+// mix). A map that only kept flies apart would score near chance, however pure its regions.
+std::pair<double, double> CrossFlyAgreement(const std::vector<Trial>& trials, const EmbedResult& map) {
+  std::vector<Eigen::Vector2d> where;
+  std::vector<int> trial_of, behaviour_of;
+  for (std::size_t s = 0; s < trials.size(); ++s) {
+    for (int f = 0; f < kFrames; ++f) {
+      where.push_back(map.placements[s].positions.row(f).transpose());
+      trial_of.push_back(static_cast<int>(s));
+      behaviour_of.push_back(static_cast<int>(trials[s].labels[f].behaviour));
+    }
+  }
+  std::array<long, kNumBehaviours> totals{};
+  for (const int b : behaviour_of) ++totals[b];
+  long same = 0, queries = 0;
+  double chance = 0.0;
+  for (std::size_t i = 0; i < where.size(); ++i) {
+    const auto& label = trials[trial_of[i]].labels[i % kFrames];
+    if (!label.stimulation) continue;
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t nearest = i;
+    for (std::size_t j = 0; j < where.size(); ++j) {
+      if (trial_of[j] == trial_of[i]) continue;
+      const double d = (where[j] - where[i]).squaredNorm();
+      if (d < best) best = d, nearest = j;
+    }
+    ++queries;
+    same += behaviour_of[nearest] == behaviour_of[i];
+    long own = 0;  // the query fly's own frames of this behaviour are not candidates
+    for (int f = 0; f < kFrames; ++f) own += behaviour_of[trial_of[i] * kFrames + f] == behaviour_of[i];
+    chance +=
+        static_cast<double>(totals[behaviour_of[i]] - own) / static_cast<double>(where.size() - kFrames);
+  }
+  return {static_cast<double>(same) / std::max(1L, queries), chance / std::max(1L, queries)};
 }
 
 // Writes a CSR matrix as three .npy files: {prefix}_indptr (int64), _indices (int32), `values_name`.
@@ -338,6 +377,11 @@ int main(int argc, char** argv) {
   std::printf("| %-36s | %8lld | %27.1f%% |\n\n", "every frame, stimulated or not",
               static_cast<long long>(r.frames),
               100.0 * all_hits / std::max<double>(1, static_cast<double>(r.frames)));
+  const auto [cross_fly, cross_chance] = CrossFlyAgreement(trials, map);
+  std::printf(
+      "Cross-fly: the nearest frame of another fly does the same behaviour for %.1f%% of the\n"
+      "stimulation frames (chance %.1f%%).\n\n",
+      100.0 * cross_fly, 100.0 * cross_chance);
 
   // d. 2D poses of cameras 1-3 against 3 noisy copies of the 3D angles.
   std::vector<FeatureStream> pixels, copies;
