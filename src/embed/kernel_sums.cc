@@ -75,12 +75,8 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   // Spread the four charges of every source onto the nodes: the stencils in parallel, then one
   // charge per task (each grid sums its sources in the same order whatever the threads).
   source_stencils_.resize(sources_.rows());
-  const std::size_t n = static_cast<std::size_t>(sources_.rows());
-  const std::size_t chunks = std::min<std::size_t>(n, 64);
-  ParallelFor(chunks, threads_, [&](std::size_t chunk) {
-    for (std::size_t i = chunk * n / chunks; i < (chunk + 1) * n / chunks; ++i) {
-      source_stencils_[i] = StencilAt(sources_(i, 0), sources_(i, 1));
-    }
+  ParallelRange(static_cast<std::size_t>(sources_.rows()), threads_, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) source_stencils_[i] = StencilAt(sources_(i, 0), sources_(i, 1));
   });
   std::vector<std::vector<double>> charge(4);
   const int nodes = options.nodes;
@@ -184,11 +180,8 @@ void KernelSums::AddNear(double u, double v, double* acc) const {
 Sums4 KernelSums::AtSources() const {
   Sums4 sums(sources_.rows(), 4);
   const int nodes = options_.nodes;
-  // Contiguous chunks of points per task: one task per point costs more than the point.
-  const std::size_t n = static_cast<std::size_t>(sources_.rows());
-  const std::size_t chunks = std::min<std::size_t>(n, 64);
-  ParallelFor(chunks, threads_, [&](std::size_t chunk) {
-    for (std::size_t row = chunk * n / chunks; row < (chunk + 1) * n / chunks; ++row) {
+  ParallelRange(static_cast<std::size_t>(sources_.rows()), threads_, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t row = begin; row < end; ++row) {
       const Eigen::Index i = static_cast<Eigen::Index>(row);
       const Stencil& s = source_stencils_[i];
       double acc[4] = {0, 0, 0, 0};

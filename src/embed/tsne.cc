@@ -13,13 +13,6 @@
 namespace df3d {
 namespace {
 
-// The points of [0, n) in `threads` contiguous chunks.
-void ParallelRange(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& work) {
-  const std::size_t chunks = std::min<std::size_t>(n, static_cast<std::size_t>(ResolveThreads(threads)) * 4);
-  if (chunks == 0) return;
-  ParallelFor(chunks, threads, [&](std::size_t c) { work(c * n / chunks, (c + 1) * n / chunks); });
-}
-
 InterpolationOptions Interpolation(const TsneOptions& options, double exaggeration) {
   InterpolationOptions o;
   o.near_boxes = exaggeration > 1.0 ? 0.0 : options.near_boxes;

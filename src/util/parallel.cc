@@ -44,4 +44,10 @@ void ParallelFor(std::size_t count, int threads, const std::function<void(std::s
   if (error) std::rethrow_exception(error);
 }
 
+void ParallelRange(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& work) {
+  const std::size_t chunks = std::min<std::size_t>(n, static_cast<std::size_t>(ResolveThreads(threads)) * 16);
+  if (chunks == 0) return;
+  ParallelFor(chunks, threads, [&](std::size_t c) { work(c * n / chunks, (c + 1) * n / chunks); });
+}
+
 }  // namespace df3d

@@ -14,4 +14,8 @@ int ResolveThreads(int requested);
 // the handing out of indices and is rethrown here once every thread has stopped.
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& work);
 
+// Calls work(begin, end) over [0, n) cut into contiguous ranges, 16 per thread (a task per item
+// would cost more than a cheap item; several per thread even out uneven ones), as ParallelFor.
+void ParallelRange(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& work);
+
 }  // namespace df3d
