@@ -74,6 +74,7 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
       return a.first > c.first || (a.first == c.first && a.second < c.second);
     };
     std::vector<Entry> heap;
+    std::vector<std::pair<double, int>> found;  // the kept ones by divergence
     for (Eigen::Index r = 0; r < rows; ++r) {
       const Eigen::Index i = begin + r;
       const float* row = &cross[static_cast<std::size_t>(r * m)];
@@ -90,8 +91,7 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
           std::push_heap(heap.begin(), heap.end(), worse);
         }
       }
-      std::vector<std::pair<double, int>> found;
-      found.reserve(heap.size());
+      found.clear();
       for (const Entry& e : heap) found.emplace_back(std::max(0.0, (self(i) - e.first) * bits), e.second);
       std::sort(found.begin(), found.end());
       for (int n = 0; n < k; ++n) {

@@ -115,6 +115,11 @@ KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
 // Sources bucketed in square cells of half the short range, their coordinates stored cell by
 // cell: the sources within the range of a point are in the 5 x 5 cells around its own.
 void KernelSums::BuildCells() {
+  const double r2 = near_ * near_, q = 1.0 / (1.0 + r2);  // K2's Taylor polynomial at r2, as Far()
+  near_kernel_.r2 = static_cast<float>(r2);
+  near_kernel_.f0 = static_cast<float>(q * q);
+  near_kernel_.f1 = static_cast<float>(-2.0 * q * q * q);
+  near_kernel_.f2 = static_cast<float>(3.0 * q * q * q * q);
   const double cell = near_ / kCellsPerRange;
   cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / cell)));
   cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / cell)));
@@ -154,12 +159,6 @@ void KernelSums::AddNear(double u, double v, double* acc) const {
   if (near_ <= 0.0) return;
   const int cell = CellIndex(u, v);
   const int cx = cell % cells_x_, cy = cell / cells_x_;
-  const double r2 = near_ * near_, q = 1.0 / (1.0 + r2);
-  NearKernel kernel;
-  kernel.r2 = static_cast<float>(r2);
-  kernel.f0 = static_cast<float>(q * q);
-  kernel.f1 = static_cast<float>(-2.0 * q * q * q);
-  kernel.f2 = static_cast<float>(3.0 * q * q * q * q);
   // Sums of w, w d, w |d|^2 over offsets d = b - (u, v), turned into sums of w, w b, w |b|^2.
   double local[4] = {0.0, 0.0, 0.0, 0.0};
   constexpr int kReach = kCellsPerRange;
@@ -168,8 +167,8 @@ void KernelSums::AddNear(double u, double v, double* acc) const {
     const int first = y * cells_x_ + std::max(0, cx - kReach),
               last = y * cells_x_ + std::min(cells_x_ - 1, cx + kReach);
     const int begin = cell_start_[first], count = cell_start_[last + 1] - begin;
-    AddNearSums(&cell_x_[begin], &cell_y_[begin], count, static_cast<float>(u), static_cast<float>(v), kernel,
-                local);
+    AddNearSums(&cell_x_[begin], &cell_y_[begin], count, static_cast<float>(u), static_cast<float>(v),
+                near_kernel_, local);
   }
   acc[0] += local[0];
   acc[1] += u * local[0] + local[1];

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "grid_convolution.h"
+#include "vector_loops.h"
 
 namespace df3d {
 
@@ -73,6 +74,7 @@ class KernelSums {
   int cells_x_ = 0, cells_y_ = 0;
   std::vector<int> cell_start_;         // cells + 1 offsets into cell_x_, cell_y_
   std::vector<float> cell_x_, cell_y_;  // the sources' coordinates, cell by cell
+  NearKernel near_kernel_;              // the short-range kernel's constants
 };
 
 }  // namespace df3d
