@@ -77,10 +77,10 @@ void GridConvolution::SetKernel(const std::function<double(int, int)>& kernel,
   }
 }
 
-void GridConvolution::Convolve(std::vector<std::vector<double>>& grids, int threads) {
+void GridConvolution::Convolve(std::vector<std::vector<double>>& grids, ThreadPool& pool) {
   DF3D_CHECK(grids.size() <= buffers_.size() && !kernel_spectrum_.empty());
   const std::size_t nx = nx_, ny = ny_, mx = mx_, my = my_, hx = hx_;
-  ParallelFor(grids.size(), threads, [&](std::size_t g) {
+  pool.For(grids.size(), [&](std::size_t g) {
     Buffers& b = buffers_[g];
     std::vector<double>& grid = grids[g];
     DF3D_CHECK(grid.size() == nx * ny);

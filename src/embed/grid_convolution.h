@@ -13,6 +13,8 @@
 #include <tuple>
 #include <vector>
 
+#include "df3d/util/parallel.h"
+
 namespace df3d {
 
 class GridConvolution {
@@ -26,8 +28,8 @@ class GridConvolution {
   // `key` names it (the parameters it depends on): a call with the kernel already set keeps it.
   void SetKernel(const std::function<double(int, int)>& kernel, const std::array<double, 2>& key);
   // Each grid (ny x nx, row-major) is replaced by its convolution with the kernel; the grids are
-  // done in parallel on up to `threads` threads.
-  void Convolve(std::vector<std::vector<double>>& grids, int threads);
+  // done in parallel on the pool's threads.
+  void Convolve(std::vector<std::vector<double>>& grids, ThreadPool& pool);
 
  private:
   struct Buffers {

@@ -45,9 +45,19 @@ double Kernel2(double dx, double dy) {
 
 KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& options, int threads,
                        GridConvolutionCache* cache)
-    : options_(options), threads_(threads) {
+    : options_(options), own_pool_(std::make_unique<ThreadPool>(threads)), pool_(own_pool_.get()) {
   DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
+  Build(sources, cache);
+}
+
+KernelSums::KernelSums(const InterpolationOptions& options, ThreadPool& pool)
+    : options_(options), pool_(&pool) {
+  DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
+}
+
+void KernelSums::Build(const Points2& sources, GridConvolutionCache* cache) {
   DF3D_CHECK(sources.rows() > 0 && sources.allFinite());
+  const InterpolationOptions& options = options_;
   const Eigen::Vector2d lo = sources.colwise().minCoeff().transpose();
   const Eigen::Vector2d hi = sources.colwise().maxCoeff().transpose();
   centre_ = 0.5 * (lo + hi);
@@ -72,16 +82,26 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
   near_ = std::max(options.near_boxes, 0.0) * box_;
   if (near_ > 0.0) BuildCells();
 
-  // Spread the four charges of every source onto the nodes: the stencils in parallel, then one
-  // charge per task (each grid sums its sources in the same order whatever the threads).
+  SpreadCharges();
+  GridConvolutionCache local;
+  GridConvolution& convolution = (cache ? *cache : local).Get(nx_, ny_, 4);
+  const double h = box_ / options.nodes;
+  convolution.SetKernel([this, h](int dx, int dy) { return Far(h * h * (dx * dx + dy * dy)); }, {h, near_});
+  convolution.Convolve(potential_, *pool_);
+}
+
+// The four charges of every source spread onto the nodes (into potential_, convolved next): the
+// stencils in parallel, then one charge per task (each grid sums its sources in the same order
+// whatever the threads).
+void KernelSums::SpreadCharges() {
   source_stencils_.resize(sources_.rows());
-  ParallelRange(static_cast<std::size_t>(sources_.rows()), threads_, [&](std::size_t begin, std::size_t end) {
+  pool_->Range(static_cast<std::size_t>(sources_.rows()), [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) source_stencils_[i] = StencilAt(sources_(i, 0), sources_(i, 1));
   });
-  std::vector<std::vector<double>> charge(4);
-  const int nodes = options.nodes;
-  ParallelFor(4, threads_, [&](std::size_t c) {
-    std::vector<double>& grid = charge[c];
+  potential_.resize(4);
+  const int nodes = options_.nodes;
+  pool_->For(4, [&](std::size_t c) {
+    std::vector<double>& grid = potential_[c];
     grid.assign(static_cast<std::size_t>(nx_) * ny_, 0.0);
     for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
       const double x = sources_(i, 0), y = sources_(i, 1);
@@ -94,12 +114,6 @@ KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& optio
       }
     }
   });
-  GridConvolutionCache local;
-  GridConvolution& convolution = (cache ? *cache : local).Get(nx_, ny_, 4);
-  const double h = box_ / nodes;
-  convolution.SetKernel([this, h](int dx, int dy) { return Far(h * h * (dx * dx + dy * dy)); }, {h, near_});
-  convolution.Convolve(charge, threads);
-  potential_ = std::move(charge);
 }
 
 KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
@@ -124,17 +138,17 @@ void KernelSums::BuildCells() {
   cells_x_ = std::max(1, static_cast<int>(std::ceil(boxes_x_ * box_ / cell)));
   cells_y_ = std::max(1, static_cast<int>(std::ceil(boxes_y_ * box_ / cell)));
   cell_start_.assign(static_cast<std::size_t>(cells_x_) * cells_y_ + 1, 0);
-  std::vector<int> cell_of(sources_.rows());
+  cell_of_.resize(sources_.rows());
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    cell_of[i] = CellIndex(sources_(i, 0), sources_(i, 1));
-    ++cell_start_[cell_of[i] + 1];
+    cell_of_[i] = CellIndex(sources_(i, 0), sources_(i, 1));
+    ++cell_start_[cell_of_[i] + 1];
   }
   for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
-  std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+  cell_fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
   cell_x_.resize(sources_.rows());
   cell_y_.resize(sources_.rows());
   for (Eigen::Index i = 0; i < sources_.rows(); ++i) {
-    const int k = fill[cell_of[i]]++;
+    const int k = cell_fill_[cell_of_[i]]++;
     cell_x_[k] = static_cast<float>(sources_(i, 0));
     cell_y_[k] = static_cast<float>(sources_(i, 1));
   }
@@ -177,9 +191,15 @@ void KernelSums::AddNear(double u, double v, double* acc) const {
 }
 
 Sums4 KernelSums::AtSources() const {
-  Sums4 sums(sources_.rows(), 4);
+  Sums4 sums;
+  AtSources(sums);
+  return sums;
+}
+
+void KernelSums::AtSources(Sums4& sums) const {
+  sums.resize(sources_.rows(), 4);
   const int nodes = options_.nodes;
-  ParallelRange(static_cast<std::size_t>(sources_.rows()), threads_, [&](std::size_t begin, std::size_t end) {
+  pool_->Range(static_cast<std::size_t>(sources_.rows()), [&](std::size_t begin, std::size_t end) {
     for (std::size_t row = begin; row < end; ++row) {
       const Eigen::Index i = static_cast<Eigen::Index>(row);
       const Stencil& s = source_stencils_[i];
@@ -195,7 +215,6 @@ Sums4 KernelSums::AtSources() const {
       sums.row(i) << acc[0], acc[1], acc[2], acc[3];
     }
   });
-  return sums;
 }
 
 bool KernelSums::Inside(double x, double y) const {

@@ -15,8 +15,10 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <vector>
 
+#include "df3d/util/parallel.h"
 #include "grid_convolution.h"
 #include "vector_loops.h"
 
@@ -35,12 +37,18 @@ using Sums4 = Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>;
 
 class KernelSums {
  public:
-  // `cache` keeps FFT plans between calls (t-SNE's iterations); nullptr makes them for this call.
+  // The sums over `sources`, on `threads` threads (0 = every core). `cache` keeps FFT plans
+  // between calls; nullptr makes them for this call.
   KernelSums(const Points2& sources, const InterpolationOptions& options, int threads,
              GridConvolutionCache* cache = nullptr);
+  // For sources that change from call to call (t-SNE's iterations): Build() before any sum.
+  // The buffers, and the pool's threads, serve every Build.
+  KernelSums(const InterpolationOptions& options, ThreadPool& pool);
+  void Build(const Points2& sources, GridConvolutionCache* cache);
 
   // S0 = sum K2, S1 = sum K2 b (x, y), S3 = sum K2 |b|^2 at every source (itself included).
   Sums4 AtSources() const;
+  void AtSources(Sums4& sums) const;  // into `sums`, resized if needed
   // The same sums at any point: interpolated inside the grid, summed directly outside it.
   Eigen::Vector4d At(double x, double y) const;
   // Where the charges' coordinates are taken from.
@@ -57,6 +65,7 @@ class KernelSums {
   void AddNear(double u, double v, double* acc) const;
   double Far(double d2) const;
   void BuildCells();
+  void SpreadCharges();
   int CellIndex(double u, double v) const;  // the cell of (u, v), clamped to the grid
   static constexpr int kCellsPerRange = 2;  // cells of half the short range
 
@@ -68,13 +77,15 @@ class KernelSums {
   int nx_ = 0, ny_ = 0;                         // nodes per row and per column
   std::vector<std::vector<double>> potential_;  // 4 grids of ny_ x nx_, row = y
   std::vector<Stencil> source_stencils_;
-  int threads_ = 0;
+  std::unique_ptr<ThreadPool> own_pool_;  // with the first constructor
+  ThreadPool* pool_ = nullptr;
   // The short-range split: radius, and sources sorted by cell.
   double near_ = 1.0;
   int cells_x_ = 0, cells_y_ = 0;
-  std::vector<int> cell_start_;         // cells + 1 offsets into cell_x_, cell_y_
-  std::vector<float> cell_x_, cell_y_;  // the sources' coordinates, cell by cell
-  NearKernel near_kernel_;              // the short-range kernel's constants
+  std::vector<int> cell_start_;           // cells + 1 offsets into cell_x_, cell_y_
+  std::vector<float> cell_x_, cell_y_;    // the sources' coordinates, cell by cell
+  std::vector<int> cell_of_, cell_fill_;  // BuildCells' work space
+  NearKernel near_kernel_;                // the short-range kernel's constants
 };
 
 }  // namespace df3d

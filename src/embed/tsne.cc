@@ -22,14 +22,29 @@ InterpolationOptions Interpolation(const TsneOptions& options, double exaggerati
   return o;
 }
 
+// What the gradient needs from one iteration to the next: threads, FFT plans, and buffers, so
+// that an iteration neither starts threads nor allocates.
+struct GradientWork {
+  GradientWork(const TsneOptions& options, double exaggeration)
+      : pool(options.threads),
+        exaggerated(Interpolation(options, exaggeration), pool),
+        plain(Interpolation(options, 1.0), pool) {}
+  ThreadPool pool;
+  GridConvolutionCache cache;
+  KernelSums exaggerated, plain;  // the sums' buffers for each phase (the near field only in the second)
+  Sums4 sums;
+  Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor> y_float;
+};
+
 // The gradient of KL(exaggeration * P || Q) with respect to the embedding, and Q's normaliser Z.
 // `p_float` is p.value in single precision.
 double Gradient(const SparseAffinities& p, const std::vector<float>& p_float, const Embedding& y,
-                double exaggeration, const TsneOptions& options, GridConvolutionCache& cache,
-                Embedding& gradient) {
-  const KernelSums sums(y, Interpolation(options, exaggeration), options.threads, &cache);
-  const Sums4 s = sums.AtSources();
-  const Eigen::Vector2d centre = sums.centre();
+                double exaggeration, GradientWork& work, Embedding& gradient) {
+  KernelSums& kernel_sums = exaggeration > 1.0 ? work.exaggerated : work.plain;
+  kernel_sums.Build(y, &work.cache);
+  Sums4& s = work.sums;
+  kernel_sums.AtSources(s);
+  const Eigen::Vector2d centre = kernel_sums.centre();
   const std::size_t n = static_cast<std::size_t>(p.n);
   // Z = sum over i != j of K(y_i, y_j); (1 + |a - b|^2) K2 = K turns the K2 sums into K sums.
   double z = 0.0;
@@ -39,8 +54,9 @@ double Gradient(const SparseAffinities& p, const std::vector<float>& p_float, co
   }
   z = std::max(z - static_cast<double>(n), 1e-300);
   // The attraction in single precision: offsets between neighbours, and half the memory traffic.
-  const Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor> yf = y.cast<float>();
-  ParallelRange(n, options.threads, [&](std::size_t begin, std::size_t end) {
+  work.y_float = y.cast<float>();
+  const auto& yf = work.y_float;
+  work.pool.Range(n, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       double a[2];
       const std::int64_t first = p.row_start[i];
@@ -108,7 +124,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
   }
   Embedding gradient(p.n, 2);
   const std::vector<float> p_float(p.value.begin(), p.value.end());
-  GridConvolutionCache cache;
+  GradientWork work(options, options.early_exaggeration);
   // Two phases as in sklearn, each starting with fresh momentum and gains.
   double z = 1.0;
   int iteration = 0;
@@ -118,7 +134,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
     Descent descent(p.n);
     for (; iteration < end; ++iteration) {
       const double exaggeration = exaggerated ? options.early_exaggeration : 1.0;
-      z = Gradient(p, p_float, y, exaggeration, options, cache, gradient);
+      z = Gradient(p, p_float, y, exaggeration, work, gradient);
       descent.Step(y, gradient, exaggerated ? options.momentum : options.final_momentum, learning_rate,
                    options.min_gain);
       if (progress && (iteration + 1) % 50 == 0) progress(iteration + 1);
@@ -126,7 +142,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
   }
   if (report) {
     // The normaliser of the final embedding, not of the one before the last step.
-    z = Gradient(p, p_float, y, 1.0, options, cache, gradient);
+    z = Gradient(p, p_float, y, 1.0, work, gradient);
     report->kl_divergence = KlWithNormaliser(p, y, z);
     report->iterations = iteration;
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
