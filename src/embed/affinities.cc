@@ -1,7 +1,9 @@
 #include "df3d/embed/affinities.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 #include "cross_products.h"
@@ -14,6 +16,43 @@ namespace {
 using RowMatrixD = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 constexpr Eigen::Index kBlock = 48;  // queries per matrix product: with 64 references, in L2
+
+// The k largest of row[0, m), skipping row[skip], into `heap` (in heap order, its front the
+// smallest kept; earlier entries win ties). Once the heap is full, chunks of 16 with nothing
+// above its front are passed over with one vector comparison: most of a row is.
+void SelectLargest(const float* row, Eigen::Index m, int k, Eigen::Index skip,
+                   std::vector<std::pair<float, int>>& heap) {
+  using Entry = std::pair<float, int>;
+  using F16 = float __attribute__((vector_size(64)));
+  const auto worse = [](const Entry& a, const Entry& c) {
+    return a.first > c.first || (a.first == c.first && a.second < c.second);
+  };
+  heap.clear();
+  const auto offer = [&](Eigen::Index j) {
+    if (j == skip) return;
+    const Entry entry{row[j], static_cast<int>(j)};
+    if (static_cast<int>(heap.size()) < k) {
+      heap.push_back(entry);
+      std::push_heap(heap.begin(), heap.end(), worse);
+    } else if (entry.first > heap.front().first) {
+      std::pop_heap(heap.begin(), heap.end(), worse);
+      heap.back() = entry;
+      std::push_heap(heap.begin(), heap.end(), worse);
+    }
+  };
+  Eigen::Index j = 0;
+  for (; j < m && static_cast<int>(heap.size()) < k; ++j) offer(j);
+  for (; j + 16 <= m; j += 16) {
+    F16 chunk;
+    std::memcpy(&chunk, row + j, sizeof(chunk));
+    const auto above = chunk > heap.front().first;
+    bool any = false;
+    for (int l = 0; l < 16; ++l) any |= above[l] != 0;
+    if (!any) continue;
+    for (Eigen::Index l = j; l < j + 16; ++l) offer(l);
+  }
+  for (; j < m; ++j) offer(j);
+}
 
 }  // namespace
 
@@ -48,55 +87,37 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
   const Spectra computed = log_references ? Spectra() : LogSpectra(references, options.floor);
   const Spectra& log_ref = log_references ? *log_references : computed;
   DF3D_CHECK(log_ref.rows() == m && log_ref.cols() == references.cols());
-  Eigen::VectorXd self(queries.rows());
-  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
-    double acc = 0.0;
-    for (Eigen::Index d = 0; d < queries.cols(); ++d) {
-      const double a = queries(i, d);
-      if (a > 0.0) acc += a * std::log(std::max(a, options.floor));
-    }
-    self(i) = acc;
-  }
   Neighbours result;
   result.index.resize(queries.rows(), k);
   result.distance.resize(queries.rows(), k);
   const std::size_t blocks = static_cast<std::size_t>((queries.rows() + kBlock - 1) / kBlock);
   const double bits = 1.0 / std::log(2.0);
-  ParallelFor(blocks, options.threads, [&](std::size_t b) {
-    const Eigen::Index begin = static_cast<Eigen::Index>(b) * kBlock;
-    const Eigen::Index rows = std::min(kBlock, queries.rows() - begin);
-    std::vector<float> cross(static_cast<std::size_t>(rows * m));
-    CrossProducts(queries, begin, rows, log_ref, cross.data());
-    // The k largest cross terms are the k smallest divergences: kept in a heap whose top is the
-    // smallest kept (earlier references win ties).
+  // One worker per thread, each taking the next block of queries, so that its buffers serve
+  // every block it does (a block's products are megabytes: fresh pages each time would cost).
+  const std::size_t workers = std::min<std::size_t>(ResolveThreads(options.threads), blocks);
+  std::atomic<std::size_t> next_block{0};
+  ParallelFor(workers, static_cast<int>(workers), [&](std::size_t) {
+    std::vector<float> cross(static_cast<std::size_t>(kBlock * m));
     using Entry = std::pair<float, int>;
-    const auto worse = [](const Entry& a, const Entry& c) {
-      return a.first > c.first || (a.first == c.first && a.second < c.second);
-    };
     std::vector<Entry> heap;
     std::vector<std::pair<double, int>> found;  // the kept ones by divergence
-    for (Eigen::Index r = 0; r < rows; ++r) {
-      const Eigen::Index i = begin + r;
-      const float* row = &cross[static_cast<std::size_t>(r * m)];
-      heap.clear();
-      for (Eigen::Index j = 0; j < m; ++j) {
-        if (options.exclude_self && j == i) continue;
-        const Entry entry{row[j], static_cast<int>(j)};
-        if (static_cast<int>(heap.size()) < k) {
-          heap.push_back(entry);
-          std::push_heap(heap.begin(), heap.end(), worse);
-        } else if (entry.first > heap.front().first) {
-          std::pop_heap(heap.begin(), heap.end(), worse);
-          heap.back() = entry;
-          std::push_heap(heap.begin(), heap.end(), worse);
+    for (std::size_t b; (b = next_block.fetch_add(1)) < blocks;) {
+      const Eigen::Index begin = static_cast<Eigen::Index>(b) * kBlock;
+      const Eigen::Index rows = std::min(kBlock, queries.rows() - begin);
+      CrossProducts(queries, begin, rows, log_ref, cross.data());
+      for (Eigen::Index r = 0; r < rows; ++r) {
+        const Eigen::Index i = begin + r;
+        // sum a log a of the query, 0 log 0 taken as 0.
+        const Eigen::ArrayXd a = queries.row(i).transpose().cast<double>().array();
+        const double self = (a > 0.0).select(a * a.max(options.floor).log(), 0.0).sum();
+        SelectLargest(&cross[static_cast<std::size_t>(r * m)], m, k, options.exclude_self ? i : -1, heap);
+        found.clear();
+        for (const Entry& e : heap) found.emplace_back(std::max(0.0, (self - e.first) * bits), e.second);
+        std::sort(found.begin(), found.end());
+        for (int n = 0; n < k; ++n) {
+          result.index(i, n) = found[n].second;
+          result.distance(i, n) = found[n].first;
         }
-      }
-      found.clear();
-      for (const Entry& e : heap) found.emplace_back(std::max(0.0, (self(i) - e.first) * bits), e.second);
-      std::sort(found.begin(), found.end());
-      for (int n = 0; n < k; ++n) {
-        result.index(i, n) = found[n].second;
-        result.distance(i, n) = found[n].first;
       }
     }
   });

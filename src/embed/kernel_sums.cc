@@ -22,19 +22,38 @@ int FriendlyBoxes(int boxes) {
   }
 }
 
-// Lagrange weights at u in [0, 1] for nodes at (k + 0.5) / nodes.
-void LagrangeWeights(double u, int nodes, std::array<double, 8>& w) {
+}  // namespace
+
+KernelSums::Lagrange::Lagrange(int count) : nodes(count) {
+  DF3D_CHECK(count >= 1 && count <= 8);
   for (int k = 0; k < nodes; ++k) {
     const double tk = (k + 0.5) / nodes;
-    double value = 1.0;
+    double denominator = 1.0;
     for (int m = 0; m < nodes; ++m) {
-      if (m == k) continue;
-      const double tm = (m + 0.5) / nodes;
-      value *= (u - tm) / (tk - tm);
+      if (m != k) denominator *= tk - (m + 0.5) / nodes;
     }
-    w[k] = value;
+    scale[k] = 1.0 / denominator;
   }
 }
+
+// w_k = prod over m != k of (u - t_m), times 1 / prod (t_k - t_m): products of the differences
+// before and after k, no division.
+void KernelSums::Lagrange::Weights(double u, std::array<double, 8>& w) const {
+  std::array<double, 8> difference;
+  for (int m = 0; m < nodes; ++m) difference[m] = u - (m + 0.5) / nodes;
+  double before = 1.0;
+  for (int k = 0; k < nodes; ++k) {
+    w[k] = before * scale[k];
+    before *= difference[k];
+  }
+  double after = 1.0;
+  for (int k = nodes - 1; k >= 0; --k) {
+    w[k] *= after;
+    after *= difference[k];
+  }
+}
+
+namespace {
 
 double Kernel2(double dx, double dy) {
   const double q = 1.0 / (1.0 + dx * dx + dy * dy);
@@ -45,13 +64,16 @@ double Kernel2(double dx, double dy) {
 
 KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& options, int threads,
                        GridConvolutionCache* cache)
-    : options_(options), own_pool_(std::make_unique<ThreadPool>(threads)), pool_(own_pool_.get()) {
+    : options_(options),
+      lagrange_(options.nodes),
+      own_pool_(std::make_unique<ThreadPool>(threads)),
+      pool_(own_pool_.get()) {
   DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
   Build(sources, cache);
 }
 
 KernelSums::KernelSums(const InterpolationOptions& options, ThreadPool& pool)
-    : options_(options), pool_(&pool) {
+    : options_(options), lagrange_(options.nodes), pool_(&pool) {
   DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
 }
 
@@ -121,8 +143,8 @@ KernelSums::Stencil KernelSums::StencilAt(double x, double y) const {
   const double fx = (x - lo_x_) / box_, fy = (y - lo_y_) / box_;
   s.box_x = std::clamp(static_cast<int>(std::floor(fx)), 0, boxes_x_ - 1);
   s.box_y = std::clamp(static_cast<int>(std::floor(fy)), 0, boxes_y_ - 1);
-  LagrangeWeights(fx - s.box_x, options_.nodes, s.wx);
-  LagrangeWeights(fy - s.box_y, options_.nodes, s.wy);
+  lagrange_.Weights(fx - s.box_x, s.wx);
+  lagrange_.Weights(fy - s.box_y, s.wy);
   return s;
 }
 

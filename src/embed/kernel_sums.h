@@ -56,6 +56,13 @@ class KernelSums {
   bool Inside(double x, double y) const;
 
  private:
+  // Lagrange weights at u in [0, 1] for nodes at (k + 0.5) / nodes.
+  struct Lagrange {
+    explicit Lagrange(int nodes);
+    void Weights(double u, std::array<double, 8>& w) const;
+    int nodes;
+    std::array<double, 8> scale{};  // 1 / prod over m != k of (t_k - t_m)
+  };
   struct Stencil {
     int box_x, box_y;
     std::array<double, 8> wx, wy;  // nodes <= 8
@@ -70,6 +77,7 @@ class KernelSums {
   static constexpr int kCellsPerRange = 2;  // cells of half the short range
 
   InterpolationOptions options_;
+  Lagrange lagrange_;
   Points2 sources_;  // relative to centre_
   Eigen::Vector2d centre_;
   double lo_x_ = 0, lo_y_ = 0, box_ = 1;
