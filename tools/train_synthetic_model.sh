@@ -2,8 +2,11 @@
 # Reproduces models/synthetic-fly.pt: renders synthetic flies, trains the Stacked Hourglass on
 # them with `df3d train`, and scores it on held-out flies (other seeds) with `df3d eval2d`.
 #   tools/train_synthetic_model.sh WORK_DIR [build/release] [extra df3d train flags...]
-# WORK_DIR receives the rendered flies (~1 GB) and the training folder; the model is copied to
-# models/ only by hand, after reading the scores.
+# WORK_DIR receives the rendered flies (~1.5 GB) and the training folders; the model is copied to
+# models/ only by hand, after reading the scores. Two stages: a network trained from scratch on
+# five flies (WORK_DIR/model), then fine-tuned with two more grooming flies (WORK_DIR/model-groom),
+# whose front tarsi sweeping the head were the first network's weak point. The extra train flags
+# go to the first stage; a stage whose model.pt exists is not trained again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:?usage: tools/train_synthetic_model.sh WORK_DIR [build] [train flags...]}
@@ -25,12 +28,22 @@ synth train-trial 15 160 trial MDN
 synth val-forward 16 20 forward
 synth test-groom 21 30 groom
 synth test-forward 22 30 forward
+# Second stage: more grooming animals, and a grooming fly in validation.
+synth groom-b 17 160 groom
+synth groom-c 18 160 groom
+synth val-groom 19 20 groom
 
-"$df3d" train --data "$work"/train-* --val "$work/val-forward" --out "$work/model" \
-  --stacks 2 --features 32 --inplanes 16 --batch 2 --lr 2.5e-4 --epoch-examples 2000 --epochs 60 \
-  --name "synthetic-fly" "$@"
+[ -f "$work/model/model.pt" ] ||
+  "$df3d" train --data "$work"/train-* --val "$work/val-forward" --out "$work/model" \
+    --stacks 2 --features 32 --inplanes 16 --batch 2 --lr 2.5e-4 --epoch-examples 2000 --epochs 60 \
+    --name "synthetic-fly" "$@"
+
+[ -f "$work/model-groom/model.pt" ] ||
+  "$df3d" train --data "$work"/train-* "$work"/groom-* --val "$work/val-forward" "$work/val-groom" \
+    --out "$work/model-groom" --initial "$work/model/model.pt" --batch 2 --lr 1e-4 --patience 2 \
+    --epoch-examples 2000 --epochs 8 --name "synthetic-fly"
 
 for t in test-groom test-forward; do
-  "$df3d" -q pose2d "$work/$t" --model "$work/model/model.pt"
+  "$df3d" -q pose2d "$work/$t" --model "$work/model-groom/model.pt"
   "$df3d" eval2d "$work/$t" | head -2
 done

@@ -1,6 +1,7 @@
 #include "df3d/embed/tsne.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -47,11 +48,19 @@ double Gradient(const SparseAffinities& p, const std::vector<float>& p_float, co
   const Eigen::Vector2d centre = kernel_sums.centre();
   const std::size_t n = static_cast<std::size_t>(p.n);
   // Z = sum over i != j of K(y_i, y_j); (1 + |a - b|^2) K2 = K turns the K2 sums into K sums.
+  // Summed in a fixed number of parts, so that Z does not depend on the number of threads.
+  constexpr std::size_t kParts = 32;
+  std::array<double, kParts> part{};
+  work.pool.For(kParts, [&](std::size_t c) {
+    double acc = 0.0;
+    for (std::size_t i = c * n / kParts; i < (c + 1) * n / kParts; ++i) {
+      const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
+      acc += (1.0 + u * u + v * v) * s(i, 0) - 2.0 * (u * s(i, 1) + v * s(i, 2)) + s(i, 3);
+    }
+    part[c] = acc;
+  });
   double z = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double u = y(i, 0) - centre.x(), v = y(i, 1) - centre.y();
-    z += (1.0 + u * u + v * v) * s(i, 0) - 2.0 * (u * s(i, 1) + v * s(i, 2)) + s(i, 3);
-  }
+  for (const double value : part) z += value;
   z = std::max(z - static_cast<double>(n), 1e-300);
   // The attraction in single precision: offsets between neighbours, and half the memory traffic.
   work.y_float = y.cast<float>();
@@ -91,16 +100,19 @@ double KlWithNormaliser(const SparseAffinities& p, const Embedding& y, double z)
 struct Descent {
   Embedding update, gains;
   explicit Descent(Eigen::Index n) : update(Embedding::Zero(n, 2)), gains(Embedding::Ones(n, 2)) {}
-  void Step(Embedding& y, const Embedding& gradient, double momentum, double learning_rate, double min_gain) {
-    for (Eigen::Index i = 0; i < y.rows(); ++i) {
-      for (int d = 0; d < 2; ++d) {
-        double& g = gains(i, d);
-        g = update(i, d) * gradient(i, d) < 0.0 ? g + 0.2 : g * 0.8;
-        g = std::max(g, min_gain);
-        update(i, d) = momentum * update(i, d) - learning_rate * g * gradient(i, d);
-        y(i, d) += update(i, d);
+  void Step(Embedding& y, const Embedding& gradient, double momentum, double learning_rate, double min_gain,
+            ThreadPool& pool) {
+    pool.Range(static_cast<std::size_t>(y.rows()), [&](std::size_t begin, std::size_t end) {
+      for (Eigen::Index i = static_cast<Eigen::Index>(begin); i < static_cast<Eigen::Index>(end); ++i) {
+        for (int d = 0; d < 2; ++d) {
+          double& g = gains(i, d);
+          g = update(i, d) * gradient(i, d) < 0.0 ? g + 0.2 : g * 0.8;
+          g = std::max(g, min_gain);
+          update(i, d) = momentum * update(i, d) - learning_rate * g * gradient(i, d);
+          y(i, d) += update(i, d);
+        }
       }
-    }
+    });
   }
 };
 
@@ -136,7 +148,7 @@ Embedding RunTsne(const SparseAffinities& p, const TsneOptions& options, const E
       const double exaggeration = exaggerated ? options.early_exaggeration : 1.0;
       z = Gradient(p, p_float, y, exaggeration, work, gradient);
       descent.Step(y, gradient, exaggerated ? options.momentum : options.final_momentum, learning_rate,
-                   options.min_gain);
+                   options.min_gain, work.pool);
       if (progress && (iteration + 1) % 50 == 0) progress(iteration + 1);
     }
   }
