@@ -55,6 +55,11 @@ void KernelSums::Lagrange::Weights(double u, std::array<double, 8>& w) const {
 
 namespace {
 
+const InterpolationOptions& Checked(const InterpolationOptions& options) {
+  DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
+  return options;
+}
+
 double Kernel2(double dx, double dy) {
   const double q = 1.0 / (1.0 + dx * dx + dy * dy);
   return q * q;
@@ -64,18 +69,15 @@ double Kernel2(double dx, double dy) {
 
 KernelSums::KernelSums(const Points2& sources, const InterpolationOptions& options, int threads,
                        GridConvolutionCache* cache)
-    : options_(options),
+    : options_(Checked(options)),
       lagrange_(options.nodes),
       own_pool_(std::make_unique<ThreadPool>(threads)),
       pool_(own_pool_.get()) {
-  DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
   Build(sources, cache);
 }
 
 KernelSums::KernelSums(const InterpolationOptions& options, ThreadPool& pool)
-    : options_(options), lagrange_(options.nodes), pool_(&pool) {
-  DF3D_CHECK(options.nodes >= 1 && options.nodes <= 8 && options.min_boxes >= 1 && options.box_width > 0);
-}
+    : options_(Checked(options)), lagrange_(options.nodes), pool_(&pool) {}
 
 void KernelSums::Build(const Points2& sources, GridConvolutionCache* cache) {
   DF3D_CHECK(sources.rows() > 0 && sources.allFinite());
