@@ -4,6 +4,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <limits>
 #include <numeric>
 
 #include "cross_products.h"
@@ -18,18 +20,43 @@ using RowMatrixD = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::
 constexpr Eigen::Index kBlock = 48;  // queries per matrix product: with 64 references, in L2
 
 // The k largest of row[0, m), skipping row[skip], into `heap` (in heap order, its front the
-// smallest kept; earlier entries win ties). Once the heap is full, chunks of 16 with nothing
-// above its front are passed over with one vector comparison: most of a row is.
+// smallest kept; earlier entries win ties). A bound first: if T is the k-th largest of the
+// maxima of chunks of 16, k chunks hold a value >= T, so no value below T is among the k
+// largest. Only the few chunks reaching T are then looked at.
 void SelectLargest(const float* row, Eigen::Index m, int k, Eigen::Index skip,
-                   std::vector<std::pair<float, int>>& heap) {
+                   std::vector<std::pair<float, int>>& heap, std::vector<float>& maxima,
+                   std::vector<float>& order) {
   using Entry = std::pair<float, int>;
   using F16 = float __attribute__((vector_size(64)));
+  constexpr Eigen::Index kChunk = 16;
   const auto worse = [](const Entry& a, const Entry& c) {
     return a.first > c.first || (a.first == c.first && a.second < c.second);
   };
+  const Eigen::Index chunks = m / kChunk;
+  maxima.resize(static_cast<std::size_t>(chunks));
+  for (Eigen::Index c = 0; c < chunks; ++c) {
+    F16 v;
+    std::memcpy(&v, row + c * kChunk, sizeof(v));
+    float top = v[0];
+    for (int l = 1; l < kChunk; ++l) top = std::max(top, v[l]);
+    maxima[c] = top;
+  }
+  if (skip >= 0 && skip / kChunk < chunks) {  // the skipped value may not count
+    const Eigen::Index c = skip / kChunk;
+    maxima[c] = -std::numeric_limits<float>::infinity();
+    for (Eigen::Index j = c * kChunk; j < (c + 1) * kChunk; ++j) {
+      if (j != skip) maxima[c] = std::max(maxima[c], row[j]);
+    }
+  }
+  float bound = -std::numeric_limits<float>::infinity();
+  if (chunks >= k) {
+    order = maxima;
+    std::nth_element(order.begin(), order.begin() + (k - 1), order.end(), std::greater<float>());
+    bound = order[k - 1];
+  }
   heap.clear();
   const auto offer = [&](Eigen::Index j) {
-    if (j == skip) return;
+    if (j == skip || row[j] < bound) return;
     const Entry entry{row[j], static_cast<int>(j)};
     if (static_cast<int>(heap.size()) < k) {
       heap.push_back(entry);
@@ -40,18 +67,11 @@ void SelectLargest(const float* row, Eigen::Index m, int k, Eigen::Index skip,
       std::push_heap(heap.begin(), heap.end(), worse);
     }
   };
-  Eigen::Index j = 0;
-  for (; j < m && static_cast<int>(heap.size()) < k; ++j) offer(j);
-  for (; j + 16 <= m; j += 16) {
-    F16 chunk;
-    std::memcpy(&chunk, row + j, sizeof(chunk));
-    const auto above = chunk > heap.front().first;
-    bool any = false;
-    for (int l = 0; l < 16; ++l) any |= above[l] != 0;
-    if (!any) continue;
-    for (Eigen::Index l = j; l < j + 16; ++l) offer(l);
+  for (Eigen::Index c = 0; c < chunks; ++c) {
+    if (maxima[c] < bound) continue;
+    for (Eigen::Index j = c * kChunk; j < (c + 1) * kChunk; ++j) offer(j);
   }
-  for (; j < m; ++j) offer(j);
+  for (Eigen::Index j = chunks * kChunk; j < m; ++j) offer(j);
 }
 
 }  // namespace
@@ -68,25 +88,40 @@ void NormaliseRows(Spectra& spectra) {
   }
 }
 
-Spectra LogSpectra(const Spectra& spectra, double floor) {
-  return spectra.cwiseMax(static_cast<float>(floor)).array().log().matrix();
+KlReferences::KlReferences(const Spectra& references, double floor)
+    : rows_(references.rows()),
+      dims_(references.cols()),
+      floor_(floor),
+      packed_(std::make_unique<PackedRows>(kReferenceTile)) {
+  const Spectra log = references.cwiseMax(static_cast<float>(floor)).array().log().matrix();
+  packed_->Pack(log, 0, log.rows());
 }
 
-Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options,
-                        const Spectra* log_references) {
+KlReferences::~KlReferences() = default;
+KlReferences::KlReferences(KlReferences&&) noexcept = default;
+KlReferences& KlReferences::operator=(KlReferences&&) noexcept = default;
+
+Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options) {
   if (queries.cols() != references.cols()) {
     ThrowInputError("spectra of {} values cannot be compared with spectra of {}", queries.cols(),
                     references.cols());
   }
+  return KlNeighbours(queries, KlReferences(references, options.floor), options);
+}
+
+Neighbours KlNeighbours(const Spectra& queries, const KlReferences& references,
+                        const NeighbourOptions& options) {
+  if (queries.cols() != references.dims()) {
+    ThrowInputError("spectra of {} values cannot be compared with spectra of {}", queries.cols(),
+                    references.dims());
+  }
+  DF3D_CHECK(references.floor() == options.floor);
   const Eigen::Index m = references.rows();
   const int k = static_cast<int>(std::min<Eigen::Index>(options.k, m - (options.exclude_self ? 1 : 0)));
   if (k < 1)
     ThrowInputError("need at least {} reference frames for neighbours, got {}", options.exclude_self ? 2 : 1,
                     m);
   // KL(a || b) = sum a log a - sum a log b: the second term for all pairs is one matrix product.
-  const Spectra computed = log_references ? Spectra() : LogSpectra(references, options.floor);
-  const Spectra& log_ref = log_references ? *log_references : computed;
-  DF3D_CHECK(log_ref.rows() == m && log_ref.cols() == references.cols());
   Neighbours result;
   result.index.resize(queries.rows(), k);
   result.distance.resize(queries.rows(), k);
@@ -98,19 +133,23 @@ Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const
   std::atomic<std::size_t> next_block{0};
   ParallelFor(workers, static_cast<int>(workers), [&](std::size_t) {
     std::vector<float> cross(static_cast<std::size_t>(kBlock * m));
+    PackedRows block(kQueryTile);
     using Entry = std::pair<float, int>;
     std::vector<Entry> heap;
+    std::vector<float> maxima, order;
     std::vector<std::pair<double, int>> found;  // the kept ones by divergence
     for (std::size_t b; (b = next_block.fetch_add(1)) < blocks;) {
       const Eigen::Index begin = static_cast<Eigen::Index>(b) * kBlock;
       const Eigen::Index rows = std::min(kBlock, queries.rows() - begin);
-      CrossProducts(queries, begin, rows, log_ref, cross.data());
+      block.Pack(queries, begin, rows);
+      CrossProducts(block, references.packed(), cross.data());
       for (Eigen::Index r = 0; r < rows; ++r) {
         const Eigen::Index i = begin + r;
         // sum a log a of the query, 0 log 0 taken as 0.
         const Eigen::ArrayXd a = queries.row(i).transpose().cast<double>().array();
         const double self = (a > 0.0).select(a * a.max(options.floor).log(), 0.0).sum();
-        SelectLargest(&cross[static_cast<std::size_t>(r * m)], m, k, options.exclude_self ? i : -1, heap);
+        SelectLargest(&cross[static_cast<std::size_t>(r * m)], m, k, options.exclude_self ? i : -1, heap,
+                      maxima, order);
         found.clear();
         for (const Entry& e : heap) found.emplace_back(std::max(0.0, (self - e.first) * bits), e.second);
         std::sort(found.begin(), found.end());

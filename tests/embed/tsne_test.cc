@@ -126,8 +126,8 @@ TEST(KernelSums, OffGridQueriesAreSummedDirectly) {
 }
 
 TEST(CrossProducts, MatchNaiveProductsAtEverySizeTheKernelSplits) {
-  // 3 x 4 blocks, leftover queries and references, a reference chunk boundary (64) and leftover
-  // dimensions after the 8-lane loop all occur.
+  // 3 x 4 tiles, part-filled tiles of queries and of references, a chunk boundary (64
+  // references) and values padded to a multiple of 8 all occur.
   std::mt19937_64 random(5);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   for (const auto& [queries, references, dims] :
@@ -136,7 +136,10 @@ TEST(CrossProducts, MatchNaiveProductsAtEverySizeTheKernelSplits) {
     for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = uniform(random);
     for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = uniform(random);
     std::vector<float> out(static_cast<std::size_t>(queries * references), std::nanf(""));
-    CrossProducts(a, 1, queries, b, out.data());
+    PackedRows packed_a(kQueryTile), packed_b(kReferenceTile);
+    packed_a.Pack(a, 1, queries);
+    packed_b.Pack(b, 0, references);
+    CrossProducts(packed_a, packed_b, out.data());
     for (int q = 0; q < queries; ++q) {
       for (int r = 0; r < references; ++r) {
         double direct = 0.0;

@@ -5,9 +5,12 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace df3d {
+
+class PackedRows;
 
 // Every row of `spectra` is a probability distribution (non-negative, summing to 1).
 // Row-major float storage keeps a frame's spectrum contiguous.
@@ -30,16 +33,35 @@ struct NeighbourOptions {
 // sums to 0 (a frame without data) becomes uniform.
 void NormaliseRows(Spectra& spectra);
 
-// log(max(spectra, floor)): what KlNeighbours needs of the references. A caller that compares
-// many batches of queries with the same references computes it once.
-Spectra LogSpectra(const Spectra& spectra, double floor);
+// What KlNeighbours needs of the references, prepared once: their log-spectra log(max(s, floor)),
+// packed for its matrix product. A caller that compares many batches of queries with the same
+// references keeps one.
+class KlReferences {
+ public:
+  KlReferences(const Spectra& references, double floor);
+  ~KlReferences();
+  KlReferences(KlReferences&&) noexcept;
+  KlReferences& operator=(KlReferences&&) noexcept;
+
+  Eigen::Index rows() const { return rows_; }
+  Eigen::Index dims() const { return dims_; }
+  double floor() const { return floor_; }
+  const PackedRows& packed() const { return *packed_; }
+
+ private:
+  Eigen::Index rows_, dims_;
+  double floor_;
+  std::unique_ptr<PackedRows> packed_;
+};
 
 // D(i, j) = KL(query_i || reference_j) in bits, for a block of queries against every reference;
 // the k smallest per query, computed blockwise (one matrix product per block) so memory stays
 // O(block x references). k is clamped to the number of references (minus one with exclude_self).
-// `log_references`, if given, is LogSpectra(references, options.floor).
-Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options,
-                        const Spectra* log_references = nullptr);
+// The references must have been prepared with options.floor.
+Neighbours KlNeighbours(const Spectra& queries, const KlReferences& references,
+                        const NeighbourOptions& options);
+// The same, preparing the references for this call.
+Neighbours KlNeighbours(const Spectra& queries, const Spectra& references, const NeighbourOptions& options);
 
 // Conditional probabilities p(j|i) proportional to exp(-beta_i d_ij^2) over each row's neighbours,
 // beta_i found by bisection so that the row's perplexity (exp of its entropy, in nats) equals

@@ -32,7 +32,7 @@ class Reembedder {
  private:
   struct Field;
   Spectra training_;
-  Spectra log_training_;  // LogSpectra(training_): the same for every batch placed
+  std::unique_ptr<KlReferences> prepared_;  // training_ for KlNeighbours: the same for every batch
   Embedding map_;
   ReembedOptions options_;
   std::unique_ptr<Field> field_;  // the training frames' kernel sums, interpolated
