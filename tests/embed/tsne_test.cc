@@ -173,6 +173,26 @@ TEST(KlNeighbours, MatchesDirectDivergencesInBits) {
   }
 }
 
+TEST(KlNeighbours, TiesGoToEarlierReferencesAndNeverToTheQueryItself) {
+  // 203 rows, copies of 5 spectra (row j is spectrum j % 5): each query's nearest are the other
+  // copies of its own, all at the same distance, so the 10 kept must be the 10 earliest of them.
+  // 203 = 12 chunks of 16 and a tail of 11, so the self row falls in chunks and in the tail.
+  const Spectra prototypes = ClusteredSpectra(5, 40, 5, 0.5, 9);
+  Spectra s(203, 40);
+  for (int i = 0; i < 203; ++i) s.row(i) = prototypes.row(i % 5);
+  const Neighbours nn = SelfNeighbours(s, 10);
+  for (int i = 0; i < 203; ++i) {
+    std::vector<int> expected;
+    for (int j = i % 5; static_cast<int>(expected.size()) < 10; j += 5) {
+      if (j != i) expected.push_back(j);
+    }
+    for (int n = 0; n < 10; ++n) {
+      ASSERT_EQ(nn.index(i, n), expected[n]) << "query " << i << ", neighbour " << n;
+      ASSERT_NEAR(nn.distance(i, n), 0.0, 1e-5);
+    }
+  }
+}
+
 TEST(Affinities, PerplexityIsReachedAndJointIsSymmetric) {
   const Spectra s = ClusteredSpectra(400, 30, 4, 0.8, 7);
   const Neighbours nn = SelfNeighbours(s, 45);
