@@ -66,14 +66,14 @@ double Descend(Eigen::Vector2d& y, const Embedding& map, const int* index, const
 
 }  // namespace
 
-Reembedder::Reembedder(Spectra training, Embedding map, const ReembedOptions& options)
-    : training_(std::move(training)), map_(std::move(map)), options_(options) {
-  if (training_.rows() < 2 || training_.rows() != map_.rows()) {
+Reembedder::Reembedder(const Spectra& training, Embedding map, const ReembedOptions& options)
+    : map_(std::move(map)), options_(options) {
+  if (training.rows() < 2 || training.rows() != map_.rows()) {
     ThrowInputError(
         "a map needs at least 2 training frames with a position each, got {} frames and {} positions",
-        training_.rows(), map_.rows());
+        training.rows(), map_.rows());
   }
-  prepared_ = std::make_unique<KlReferences>(training_, NeighbourOptions().floor);
+  training_ = std::make_unique<KlReferences>(training, NeighbourOptions().floor);
   InterpolationOptions interpolation;
   const double extent = (map_.colwise().maxCoeff() - map_.colwise().minCoeff()).maxCoeff();
   interpolation.margin = 0.1 * extent + 1.0;
@@ -86,7 +86,7 @@ Embedding Reembedder::Place(const Spectra& frames) const {
   NeighbourOptions neighbour_options;
   neighbour_options.k = options_.neighbours;
   neighbour_options.threads = options_.threads;
-  const Neighbours neighbours = KlNeighbours(frames, *prepared_, neighbour_options);
+  const Neighbours neighbours = KlNeighbours(frames, *training_, neighbour_options);
   const auto p = ConditionalAffinities(neighbours, options_.perplexity, options_.threads);
   const int k = static_cast<int>(neighbours.index.cols());
   Embedding placed(frames.rows(), 2);

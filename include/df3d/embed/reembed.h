@@ -21,7 +21,7 @@ struct ReembedOptions {
 class Reembedder {
  public:
   // `training` (T x D spectra, rows summing to 1) and their positions `map` (T x 2).
-  Reembedder(Spectra training, Embedding map, const ReembedOptions& options);
+  Reembedder(const Spectra& training, Embedding map, const ReembedOptions& options);
   ~Reembedder();
   Reembedder(const Reembedder&) = delete;
   Reembedder& operator=(const Reembedder&) = delete;
@@ -31,8 +31,7 @@ class Reembedder {
 
  private:
   struct Field;
-  Spectra training_;
-  std::unique_ptr<KlReferences> prepared_;  // training_ for KlNeighbours: the same for every batch
+  std::unique_ptr<KlReferences> training_;  // the training spectra, prepared for KlNeighbours once
   Embedding map_;
   ReembedOptions options_;
   std::unique_ptr<Field> field_;  // the training frames' kernel sums, interpolated
