@@ -30,10 +30,17 @@ int ResolveThreads(int requested) {
 ThreadPool::ThreadPool(int threads) {
   const int n = ResolveThreads(threads);
   workers_.reserve(static_cast<std::size_t>(n - 1));
-  for (int t = 1; t < n; ++t) workers_.emplace_back([this] { Worker(); });
+  try {
+    for (int t = 1; t < n; ++t) workers_.emplace_back([this] { Worker(); });
+  } catch (...) {  // a thread could not start: the ones that did are stopped before the error goes on
+    Stop();
+    throw;
+  }
 }
 
-ThreadPool::~ThreadPool() {
+ThreadPool::~ThreadPool() { Stop(); }
+
+void ThreadPool::Stop() {
   {
     std::lock_guard lock(mutex_);
     stop_ = true;

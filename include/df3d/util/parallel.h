@@ -39,6 +39,7 @@ class ThreadPool {
 
  private:
   void Worker();
+  void Stop();       // ends and joins the workers
   void TakeItems();  // runs items of the current loop until none are left or one failed
 
   std::vector<std::thread> workers_;
