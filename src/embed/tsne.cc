@@ -23,8 +23,8 @@ InterpolationOptions Interpolation(const TsneOptions& options, double exaggerati
   return o;
 }
 
-// What the gradient needs from one iteration to the next: threads, FFT plans, and buffers, so
-// that an iteration neither starts threads nor allocates.
+// What the gradient keeps from one iteration to the next: threads, FFT plans and buffers, made
+// once (or when the grid's size changes) instead of at every iteration.
 struct GradientWork {
   GradientWork(const TsneOptions& options, double exaggeration)
       : pool(options.threads),
