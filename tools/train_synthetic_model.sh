@@ -41,7 +41,7 @@ synth val-groom 19 20 groom
 [ -f "$work/model-groom/model.pt" ] ||
   "$df3d" train --data "$work"/train-* "$work"/groom-* --val "$work/val-forward" "$work/val-groom" \
     --out "$work/model-groom" --initial "$work/model/model.pt" --batch 2 --lr 1e-4 --patience 2 \
-    --epoch-examples 2000 --epochs 8 --name "synthetic-fly"
+    --epoch-examples 2000 --epochs 11 --name "synthetic-fly"
 
 for t in test-groom test-forward; do
   "$df3d" -q pose2d "$work/$t" --model "$work/model-groom/model.pt"
