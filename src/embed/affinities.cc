@@ -145,8 +145,8 @@ Neighbours KlNeighbours(const Spectra& queries, const KlReferences& references,
       CrossProducts(block, references.packed(), cross.data());
       for (Eigen::Index r = 0; r < rows; ++r) {
         const Eigen::Index i = begin + r;
-        // sum a log a of the query, 0 log 0 taken as 0.
-        const Eigen::ArrayXd a = queries.row(i).transpose().cast<double>().array();
+        // sum a log a of the query, 0 log 0 taken as 0 (an expression: no copy of the row).
+        const auto a = queries.row(i).cast<double>().array();
         const double self = (a > 0.0).select(a * a.max(options.floor).log(), 0.0).sum();
         SelectLargest(&cross[static_cast<std::size_t>(r * m)], m, k, options.exclude_self ? i : -1, heap,
                       maxima, order);

@@ -26,11 +26,11 @@ int FriendlyBoxes(int boxes) {
 
 KernelSums::Lagrange::Lagrange(int count) : nodes(count) {
   DF3D_CHECK(count >= 1 && count <= 8);
+  for (int k = 0; k < nodes; ++k) at[k] = (k + 0.5) / nodes;
   for (int k = 0; k < nodes; ++k) {
-    const double tk = (k + 0.5) / nodes;
     double denominator = 1.0;
     for (int m = 0; m < nodes; ++m) {
-      if (m != k) denominator *= tk - (m + 0.5) / nodes;
+      if (m != k) denominator *= at[k] - at[m];
     }
     scale[k] = 1.0 / denominator;
   }
@@ -40,7 +40,7 @@ KernelSums::Lagrange::Lagrange(int count) : nodes(count) {
 // before and after k, no division.
 void KernelSums::Lagrange::Weights(double u, std::array<double, 8>& w) const {
   std::array<double, 8> difference;
-  for (int m = 0; m < nodes; ++m) difference[m] = u - (m + 0.5) / nodes;
+  for (int m = 0; m < nodes; ++m) difference[m] = u - at[m];
   double before = 1.0;
   for (int k = 0; k < nodes; ++k) {
     w[k] = before * scale[k];

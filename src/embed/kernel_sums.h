@@ -61,6 +61,7 @@ class KernelSums {
     explicit Lagrange(int nodes);
     void Weights(double u, std::array<double, 8>& w) const;
     int nodes;
+    std::array<double, 8> at{};     // the nodes t_k
     std::array<double, 8> scale{};  // 1 / prod over m != k of (t_k - t_m)
   };
   struct Stencil {
