@@ -36,7 +36,7 @@ Eigen::Vector3d OnHead(const FlyPose& pose, double scale, const Eigen::Vector3d&
 Ellipsoid Abdomen(const FlyPose& pose, double scale) {
   const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pose.abdomen_pitch);
   const Eigen::Vector3d centre = kWaist * scale + turn * (Eigen::Vector3d(-0.45, 0.0, -0.04) * scale);
-  const Eigen::Matrix3d size = Eigen::Vector3d(0.95 * scale, 0.45 * scale, 0.42 * scale).asDiagonal();
+  const Eigen::Matrix3d size = Eigen::Vector3d(1.02 * scale, 0.50 * scale, 0.48 * scale).asDiagonal();
   const Eigen::Matrix3d axes = turn * Rotation(Eigen::Vector3d::UnitY(), 8.0) * size;
   return {centre, axes, Part::kAbdomen, 0.90};
 }
@@ -49,9 +49,9 @@ Eigen::Vector3d AntennaTip(double y) { return {0.31, 0.07 * y, 0.10}; }
 
 FlyPose StandingPose() {
   FlyPose pose;
-  const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -50.0, 70.0, -95.0, 55.0},
-                                          LegAngles{0.0, -55.0, 85.0, -100.0, 50.0},
-                                          LegAngles{0.0, -65.0, 95.0, -95.0, 45.0}};
+  const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -60.0, 70.0, -95.0, 50.0},
+                                          LegAngles{0.0, -58.0, 80.0, -95.0, 45.0},
+                                          LegAngles{0.0, -62.0, 85.0, -90.0, 40.0}};
   for (int leg = 0; leg < kNumLegs; ++leg) pose.legs[leg] = pairs[leg % 3];
   return pose;
 }
@@ -141,7 +141,7 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const auto legs = LegJoints(pose);
   for (const auto& leg : legs) {
     for (int seg = 0; seg < 4; ++seg) {
-      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.90 : 0.82});
+      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.80 : 0.68});
     }
   }
   return g;

@@ -10,7 +10,7 @@
 namespace df3d::synth {
 namespace {
 
-constexpr float kBackground = 0.035f;
+constexpr float kBackground = 0.0f;  // the recordings' background is black
 
 // Smooth value noise in [0, 1] on a lattice of unit spacing, from a hash of lattice points.
 double Hash(int x, int y, int z) {
@@ -125,16 +125,19 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
                            (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
   };
 
-  // The tether holder: a grey, glossy bar above the fly, filling the image above its edge.
+  // The tether holder: dark, glossy plastic above the fly, filling the image above its edge,
+  // with a bright reflection along the edge and broad highlights that differ between cameras.
   const Eigen::Vector2d edge = camera.Project(scene.holder_edge);
   for (int y = 0; y < std::min(height, static_cast<int>(edge.y())); ++y) {
     float* row = shade.ptr<float>(y);
-    const double below_edge = edge.y() - y;
+    const double above_edge = edge.y() - y;
     for (int x = 0; x < width; ++x) {
-      const double streak = std::exp(-std::pow((below_edge - 14.0) / 5.0, 2)) *
-                            (0.5 + 0.5 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)));
-      row[x] = static_cast<float>(0.30 + 0.12 * ValueNoise(Eigen::Vector3d(x / 90.0, y / 40.0, 1.5)) +
-                                  0.45 * streak);
+      const double rim = std::exp(-std::pow((above_edge - 3.0) / 2.5, 2)) *
+                         (0.6 + 0.4 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)));
+      const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 140.0, y / 18.0, 7.0 + camera.id)), 6.0) *
+                           std::exp(-above_edge / 45.0);
+      row[x] = static_cast<float>(0.08 + 0.14 * ValueNoise(Eigen::Vector3d(x / 90.0, y / 40.0, 1.5)) +
+                                  0.75 * rim + 1.6 * glare);
     }
   }
 
@@ -224,7 +227,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
           if (along > 0.12 && band > 0.55) albedo *= 1.0 - 0.42 * dorsal;
         }
         const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
-        const double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
+        const double hair = 0.88 + 0.14 * ValueNoise(world / 0.02) + 0.10 * ValueNoise(world / 0.007);
         write(x, y, t * d.z(), Shade(albedo, normal, -d.normalized(), up_cam) * hair);
       }
     }
@@ -240,7 +243,9 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
         Eigen::Vector3d normal;
         const double t = IntersectCapsule(cc, unit_d, &normal);
         if (t <= 0.0) continue;
-        write(x, y, t * unit_d.z(), Shade(cc.albedo, normal, -unit_d, up_cam));
+        // Legs are translucent: nearly flat shading, softly darker at the rims.
+        const double facing = std::abs(normal.dot(unit_d));
+        write(x, y, t * unit_d.z(), cc.albedo * (0.72 + 0.28 * facing));
       }
     }
   }

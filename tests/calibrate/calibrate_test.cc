@@ -172,6 +172,43 @@ TEST(Calibrate, RealSampleBeatsDeepFly3D) {
   EXPECT_EQ(report["rounds"].size(), 3u);
 }
 
+TEST(Calibrate, RealSampleFromTheNominalRingGivesAFlyTheCamerasCanSee) {
+  // On this telephoto ring a scene and its depth-reversed mirror image project almost alike.
+  // DeepFly3D's calibration is the mirror one: in it, the legs a camera detects lie about 3 mm
+  // behind the legs of the other side. The rig's nominal ring is the physical one, and bundle
+  // adjustment from it keeps the detected legs in front.
+  DF3D_REQUIRE_SAMPLE(sample);
+  const CameraGroup nominal = NominalCameras(FlyRig().rig);
+  const auto detections = ReadPoints2D(sample / "points2d.csv", FlyRig().skeleton);
+  const ObservationSet set = GroupObservations(detections, nominal, "points2d.csv", "rig");
+  const CalibrationResult result =
+      Calibrate(set, nominal, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
+  EXPECT_LE(result.after.overall_mean_px, 2.94);  // DeepFly3D's own calibration: 2.94 px
+  const Points3D points = TriangulateDetections(set, result.cameras, FlyRig().skeleton, {}).points;
+  const Skeleton& skeleton = FlyRig().skeleton;
+  // Cameras 0-2 detect the R legs, 4-6 the L legs: each camera's tarsus tips must be nearer.
+  for (const int id : {0, 1, 2, 4, 5, 6}) {
+    const Camera& camera = result.cameras.cameras[id];
+    const bool sees_right = id < 3;
+    double nearer = 0.0;
+    int count = 0;
+    for (const char* leg : {"F", "M", "H"}) {
+      const int seen = skeleton.JointIndex(std::string(sees_right ? "R" : "L") + leg + "_tarsus_tip");
+      const int other = skeleton.JointIndex(std::string(sees_right ? "L" : "R") + leg + "_tarsus_tip");
+      for (int row = 0; row < points.num_frames(); ++row) {
+        const double a = camera.WorldToCamera(points.Position(row, seen)).z();
+        const double b = camera.WorldToCamera(points.Position(row, other)).z();
+        if (std::isfinite(a) && std::isfinite(b)) {
+          nearer += b - a;
+          ++count;
+        }
+      }
+    }
+    ASSERT_GT(count, 20) << "camera " << id;
+    EXPECT_GT(nearer / count, 1.5) << "camera " << id << ": its legs are not in front";
+  }
+}
+
 TEST(Calibrate, BadInputIsNamed) {
   const CameraGroup nominal = NominalCameras(FlyRig().rig);
   CameraGroup six = nominal;

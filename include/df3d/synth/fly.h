@@ -29,7 +29,9 @@ struct FlyPose {
   std::array<LegAngles, kNumLegs> legs;
   double head_pitch = 0.0;     // degrees, nose down positive
   double head_yaw = 0.0;       // degrees, towards the left side (-y) positive
-  double abdomen_pitch = 0.0;  // degrees, tip up positive
+  // Degrees, tip up positive. A tethered fly's abdomen hangs down behind the thorax: -25 puts
+  // the stripes where DeepFly3D's detections place them in the sample (bench/synth_realism.py).
+  double abdomen_pitch = -25.0;
 };
 
 // A fly standing on the ball.
@@ -67,11 +69,12 @@ struct FlyDimensions {
   std::array<std::array<double, 4>, 3> segments = {
       {{0.52, 0.95, 0.77, 0.86}, {0.39, 1.12, 1.03, 1.13}, {0.38, 1.12, 1.06, 1.17}}};
   // Body-coxa attachment of the right leg of each pair (the left is its mirror image).
-  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.45, 0.21, -0.39),
-                                                Eigen::Vector3d(0.12, 0.30, -0.45),
-                                                Eigen::Vector3d(-0.18, 0.26, -0.45)};
+  // Heights as the sample's detections place the body_coxa joints (bench/synth_realism.py).
+  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.45, 0.50, 0.05),
+                                                Eigen::Vector3d(0.12, 0.52, -0.12),
+                                                Eigen::Vector3d(-0.18, 0.45, -0.22)};
   // Base direction of each leg pair's plane, degrees from lateral towards the head.
-  std::array<double, 3> base_yaw = {60.0, 5.0, -55.0};
+  std::array<double, 3> base_yaw = {60.0, 5.0, -42.0};
 };
 
 class FlyModel {

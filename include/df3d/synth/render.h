@@ -15,7 +15,7 @@ namespace df3d::synth {
 
 struct RenderOptions {
   // Gaussian blur of the optics, pixels (0: none).
-  double blur_sigma_px = 1.1;
+  double blur_sigma_px = 1.5;
   // Sensor noise, grey levels (0: none).
   double noise_sigma = 3.0;
 };
