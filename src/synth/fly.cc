@@ -12,7 +12,8 @@ constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", 
 constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus",
                                                     "tarsus_tip"};
 // Segment radii (coxa, femur, tibia, tarsus), millimetres.
-constexpr std::array<double, 4> kRadii = {0.055, 0.040, 0.028, 0.020};
+// As thick as the sample's legs image (femur about 15 px, tarsus 6 px).
+constexpr std::array<double, 4> kRadii = {0.070, 0.052, 0.036, 0.024};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
@@ -42,8 +43,8 @@ Ellipsoid Abdomen(const FlyPose& pose, double scale) {
 }
 
 // The antenna's base and tip, head coordinates; y = +1 right, -1 left.
-Eigen::Vector3d AntennaBase(double y) { return {0.28, 0.06 * y, 0.05}; }
-Eigen::Vector3d AntennaTip(double y) { return {0.31, 0.07 * y, 0.10}; }
+Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.07 * y, 0.06}; }
+Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.08 * y, 0.12}; }
 
 }  // namespace
 
@@ -130,10 +131,10 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
       {Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.92});
   const Eigen::Matrix3d head = HeadRotation(pose);
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
-  g.ellipsoids.push_back({on_head({0.17, 0.0, 0.0}), head * diagonal(0.19, 0.33, 0.27), Part::kHead, 0.88});
+  g.ellipsoids.push_back({on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.88});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
-        {on_head({0.16, 0.17 * y, 0.02}), head * diagonal(0.12, 0.11, 0.18), Part::kEye, 0.72});
+        {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.72});
     g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.85});
   }
   const Ellipsoid abdomen = Abdomen(pose, s);

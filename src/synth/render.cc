@@ -134,10 +134,10 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
     for (int x = 0; x < width; ++x) {
       const double rim = std::exp(-std::pow((above_edge - 3.0) / 2.5, 2)) *
                          (0.6 + 0.4 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)));
-      const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 140.0, y / 18.0, 7.0 + camera.id)), 6.0) *
-                           std::exp(-above_edge / 45.0);
-      row[x] = static_cast<float>(0.08 + 0.14 * ValueNoise(Eigen::Vector3d(x / 90.0, y / 40.0, 1.5)) +
-                                  0.75 * rim + 1.6 * glare);
+      const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 160.0, y / 45.0, 7.0 + camera.id)), 5.0) *
+                           std::exp(-above_edge / 60.0);
+      row[x] = static_cast<float>(0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+                                  0.75 * rim + 1.2 * glare);
     }
   }
 
@@ -224,10 +224,15 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
           const double band = along * 5.2 - std::floor(along * 5.2);
           const Eigen::Vector3d up_local = (ce.inverse * up_cam).normalized();
           const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
-          if (along > 0.12 && band > 0.55) albedo *= 1.0 - 0.42 * dorsal;
+          if (along > 0.12 && band > 0.70) albedo *= 1.0 - 0.45 * dorsal;
         }
         const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
-        const double hair = 0.88 + 0.14 * ValueNoise(world / 0.02) + 0.10 * ValueNoise(world / 0.007);
+        double hair = 0.88 + 0.14 * ValueNoise(world / 0.02) + 0.10 * ValueNoise(world / 0.007);
+        if (e.part == Part::kThorax || e.part == Part::kHead) {
+          // Bristles: short dark marks where a fine noise peaks.
+          const double bristle = ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
+          if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
+        }
         write(x, y, t * d.z(), Shade(albedo, normal, -d.normalized(), up_cam) * hair);
       }
     }

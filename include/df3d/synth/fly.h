@@ -62,17 +62,18 @@ struct FlyGeometry {
 // Sizes of one fly in the units of DeepFly3D's calibrations (its "millimetres"): the leg segments
 // are the medians triangulated from the real sample with its calibration, and the body is in
 // proportion. A fly measured in these units is about 1.5 times its size in millimetres, so that
-// at the rig's nominal 16,000 px and 118 units it images as large as in the recordings.
+// at the rig's nominal 16,000 px and 118 units it images as large as in the recordings; the body
+// is a little larger still (1.7), as large as the sample's fly images.
 struct FlyDimensions {
-  double scale = 1.5;  // body size, relative to the proportions in fly.cc
+  double scale = 1.7;  // body size, relative to the proportions in fly.cc
   // Per leg (F, M, H): coxa, femur, tibia, tarsus lengths.
   std::array<std::array<double, 4>, 3> segments = {
       {{0.52, 0.95, 0.77, 0.86}, {0.39, 1.12, 1.03, 1.13}, {0.38, 1.12, 1.06, 1.17}}};
   // Body-coxa attachment of the right leg of each pair (the left is its mirror image).
   // Heights as the sample's detections place the body_coxa joints (bench/synth_realism.py).
-  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.45, 0.50, 0.05),
-                                                Eigen::Vector3d(0.12, 0.52, -0.12),
-                                                Eigen::Vector3d(-0.18, 0.45, -0.22)};
+  std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.51, 0.565, 0.06),
+                                                Eigen::Vector3d(0.14, 0.59, -0.14),
+                                                Eigen::Vector3d(-0.20, 0.51, -0.25)};
   // Base direction of each leg pair's plane, degrees from lateral towards the head.
   std::array<double, 3> base_yaw = {60.0, 5.0, -42.0};
 };
