@@ -19,7 +19,8 @@ double LegLength(const std::array<Eigen::Vector3d, 5>& leg) {
 
 TEST(FlyModel, RealSizesMirrorSymmetryAndRigidBones) {
   const FlyModel fly(3);
-  EXPECT_NEAR(fly.dimensions().scale, 1.5, 0.1);
+  // The body as large as the sample's fly images (FlyDimensions), a few % between flies.
+  EXPECT_NEAR(fly.dimensions().scale, 1.7, 0.1);
   const auto standing = fly.LegJoints(StandingPose());
   for (int leg = 0; leg < 3; ++leg) {
     const double length = LegLength(standing[leg]);
