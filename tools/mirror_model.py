@@ -4,8 +4,9 @@
   tools/mirror_model.py IN.pt OUT.pt
 
 The Stacked Hourglass is built of convolutions, batch norm, 2x2 max pooling and nearest
-upsampling; with every kernel flipped it gives, on a mirrored image, exactly the mirrored heat
-maps of the original. That is the start for a network whose training images were mirrored: the
+upsampling; with every kernel flipped it gives, on a mirrored image, the mirrored heat maps of
+the original, all but exactly: the first convolution's stride-2 grid falls one input pixel off on
+a mirrored image (an rms difference of 0.3 % of the maps', tests/pose2d/detector_test.cc). That is the start for a network whose training images were mirrored: the
 synthetic fly's images before 2026-12-15 were the mirror images of the rig's (see
 configs/rig_deepfly3d.toml), and models/synthetic-fly.pt was fine-tuned from the mirror of the
 network trained on them. Maps keep their joints: the joints do not change sides, the image does.

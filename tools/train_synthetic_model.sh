@@ -4,9 +4,11 @@
 #   tools/train_synthetic_model.sh WORK_DIR [build/release] [extra df3d train flags...]
 # WORK_DIR receives the rendered flies (~1.5 GB) and the training folders; the model is copied to
 # models/ only by hand, after reading the scores. Two stages: a network trained from scratch on
-# five flies (WORK_DIR/model), then fine-tuned with two more grooming flies (WORK_DIR/model-groom),
+# five flies (WORK_DIR/model), then fine-tuned with three more grooming flies (WORK_DIR/model-groom),
 # whose front tarsi sweeping the head were the first network's weak point. The extra train flags
 # go to the first stage; a stage whose model.pt exists is not trained again.
+# INITIAL=NET.pt replaces the first stage by a network trained before (how the shipped model was
+# made from its predecessor: models/README.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:?usage: tools/train_synthetic_model.sh WORK_DIR [build] [train flags...]}
@@ -32,16 +34,18 @@ synth test-forward 22 30 forward
 synth groom-b 17 160 groom
 synth groom-c 18 160 groom
 synth val-groom 19 20 groom
+synth groom-d 23 160 groom
 
-[ -f "$work/model/model.pt" ] ||
+initial=${INITIAL:-$work/model/model.pt}
+[ -n "${INITIAL:-}" ] || [ -f "$work/model/model.pt" ] ||
   "$df3d" train --data "$work"/train-* --val "$work/val-forward" --out "$work/model" \
     --stacks 2 --features 32 --inplanes 16 --batch 2 --lr 2.5e-4 --epoch-examples 2000 --epochs 60 \
     --name "synthetic-fly" "$@"
 
 [ -f "$work/model-groom/model.pt" ] ||
   "$df3d" train --data "$work"/train-* "$work"/groom-* --val "$work/val-forward" "$work/val-groom" \
-    --out "$work/model-groom" --initial "$work/model/model.pt" --batch 2 --lr 1e-4 --patience 2 \
-    --epoch-examples 2000 --epochs 11 --name "synthetic-fly"
+    --out "$work/model-groom" --initial "$initial" --batch 2 --lr 1e-4 --patience 2 \
+    --epoch-examples 2000 --epochs 8 --name "synthetic-fly"
 
 for t in test-groom test-forward; do
   "$df3d" -q pose2d "$work/$t" --model "$work/model-groom/model.pt"

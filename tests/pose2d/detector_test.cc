@@ -10,6 +10,8 @@
 
 #include <fstream>
 
+#include <opencv2/core.hpp>
+
 #include "df3d/io/npy.h"
 #include "df3d/util/error.h"
 #include "reference.h"
@@ -89,6 +91,42 @@ TEST_F(DetectorTest, BatchOfOneGivesTheSameMaps) {
     diff = std::max(diff, static_cast<double>(std::abs(both.values[per_image + i] - second.values[i])));
   }
   EXPECT_LT(diff, 1e-4);
+}
+
+TEST_F(DetectorTest, MirroredNetworkGivesTheMirroredMapsOfTheMirroredImages) {
+  // tools/mirror_model.py flips every kernel: on flipped images the maps must be the original
+  // network's maps flipped, joint for joint, up to the first convolution's stride-2 grid (which
+  // falls one pixel off on a flipped image): measured, an rms difference of 0.3 % of the maps'.
+  const std::vector<cv::Mat> inputs = Inputs();
+  std::vector<cv::Mat> flipped(inputs.size());
+  for (std::size_t i = 0; i < inputs.size(); ++i) cv::flip(inputs[i], flipped[i], 1);
+  const Heatmaps original = Detector(Path("model.pt"), {}).Run(inputs);
+  const Heatmaps mirrored = Detector(Path("mirrored.pt"), {}).Run(flipped);
+  ASSERT_EQ(original.values.size(), mirrored.values.size());
+  double squared_diff = 0, squared = 0, sum = 0;
+  const int w = original.width;
+  const std::size_t n = original.values.size();
+  for (std::size_t row = 0; row < n / w; ++row) {
+    for (int x = 0; x < w; ++x) {
+      const double a = original.values[row * w + x], b = mirrored.values[row * w + (w - 1 - x)];
+      squared_diff += (a - b) * (a - b);
+      squared += a * a;
+      sum += a;
+    }
+  }
+  const double rms_diff = std::sqrt(squared_diff / n), spread = std::sqrt(squared / n - (sum / n) * (sum / n));
+  EXPECT_GT(spread, 0.1);
+  EXPECT_LT(rms_diff, 0.01 * spread);
+  // Without the flip of the kernels the maps are far apart: the test can tell.
+  const Heatmaps unflipped = Detector(Path("model.pt"), {}).Run(flipped);
+  double far = 0;
+  for (std::size_t row = 0; row < n / w; ++row) {
+    for (int x = 0; x < w; ++x) {
+      const double d = original.values[row * w + x] - unflipped.values[row * w + (w - 1 - x)];
+      far += d * d;
+    }
+  }
+  EXPECT_GT(std::sqrt(far / n), 10.0 * rms_diff);
 }
 
 TEST_F(DetectorTest, ImageOfTheWrongSizeIsRejected) {

@@ -11,6 +11,7 @@ OUT_DIR/a/ and OUT_DIR/b/:
   expected.npy        float32 (2, 19, 64, 128): the last stack's heatmaps of the images,
                       preprocessed as DeepFly3D does (grey / 255 - 0.22 on 3 channels)
   model.pt            the checkpoint converted by tools/convert_checkpoint.py --name test
+  mirrored.pt         model.pt turned into its mirror image by tools/mirror_model.py
 """
 
 import os
@@ -52,6 +53,8 @@ def make(out, stacks, blocks, features, inplanes, seed):
     subprocess.run([sys.executable, os.path.join(TOOLS, "convert_checkpoint.py"),
                     os.path.join(out, "checkpoint.pth.tar"), os.path.join(out, "model.pt"), "--name", "test"],
                    check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, os.path.join(TOOLS, "mirror_model.py"), os.path.join(out, "model.pt"),
+                    os.path.join(out, "mirrored.pt")], check=True, stdout=subprocess.DEVNULL)
 
 
 def main():
