@@ -230,7 +230,8 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
         double hair = 0.88 + 0.14 * ValueNoise(world / 0.02) + 0.10 * ValueNoise(world / 0.007);
         if (e.part == Part::kThorax || e.part == Part::kHead) {
           // Bristles: short dark marks where a fine noise peaks.
-          const double bristle = ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
+          const double bristle =
+              ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
           if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
         }
         write(x, y, t * d.z(), Shade(albedo, normal, -d.normalized(), up_cam) * hair);

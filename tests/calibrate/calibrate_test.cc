@@ -181,8 +181,8 @@ TEST(Calibrate, RealSampleFromTheNominalRingGivesAFlyTheCamerasCanSee) {
   const CameraGroup nominal = NominalCameras(FlyRig().rig);
   const auto detections = ReadPoints2D(sample / "points2d.csv", FlyRig().skeleton);
   const ObservationSet set = GroupObservations(detections, nominal, "points2d.csv", "rig");
-  const CalibrationResult result =
-      Calibrate(set, nominal, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
+  const CalibrationResult result = Calibrate(
+      set, nominal, FlyRig().skeleton, CalibrateOptionsFromConfig(Config(), FlyRig().skeleton, nominal));
   EXPECT_LE(result.after.overall_mean_px, 2.94);  // DeepFly3D's own calibration: 2.94 px
   const Points3D points = TriangulateDetections(set, result.cameras, FlyRig().skeleton, {}).points;
   const Skeleton& skeleton = FlyRig().skeleton;

@@ -114,7 +114,8 @@ TEST_F(DetectorTest, MirroredNetworkGivesTheMirroredMapsOfTheMirroredImages) {
       sum += a;
     }
   }
-  const double rms_diff = std::sqrt(squared_diff / n), spread = std::sqrt(squared / n - (sum / n) * (sum / n));
+  const double rms_diff = std::sqrt(squared_diff / n),
+               spread = std::sqrt(squared / n - (sum / n) * (sum / n));
   EXPECT_GT(spread, 0.1);
   EXPECT_LT(rms_diff, 0.01 * spread);
   // Without the flip of the kernels the maps are far apart: the test can tell.

@@ -27,8 +27,8 @@ struct LegAngles {
 
 struct FlyPose {
   std::array<LegAngles, kNumLegs> legs;
-  double head_pitch = 0.0;     // degrees, nose down positive
-  double head_yaw = 0.0;       // degrees, towards the left side (-y) positive
+  double head_pitch = 0.0;  // degrees, nose down positive
+  double head_yaw = 0.0;    // degrees, towards the left side (-y) positive
   // Degrees, tip up positive. A tethered fly's abdomen hangs down behind the thorax: -25 puts
   // the stripes where DeepFly3D's detections place them in the sample (bench/synth_realism.py).
   double abdomen_pitch = -25.0;
