@@ -227,7 +227,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
           if (along > 0.12 && band > 0.70) albedo *= 1.0 - 0.45 * dorsal;
         }
         const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
-        double hair = 0.88 + 0.14 * ValueNoise(world / 0.02) + 0.10 * ValueNoise(world / 0.007);
+        double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
         if (e.part == Part::kThorax || e.part == Part::kHead) {
           // Bristles: short dark marks where a fine noise peaks.
           const double bristle =

@@ -107,7 +107,9 @@ double MaxLegError(const Angles& angles, const std::vector<synth::FlyPose>& pose
 
 TEST(JointAnglesTest, ThoraxFrameIsPitchedByTheFrontCoxae) {
   const Eigen::Matrix3d thorax = ThoraxFrame(synth::FlyModel(1));
-  EXPECT_NEAR(std::asin(thorax(0, 2)) * 180.0 / std::numbers::pi, 5.44, 0.01);
+  // FlyDimensions: the front coxae sit 0.31 above and 0.71 ahead of the hind ones.
+  EXPECT_NEAR(std::asin(thorax(0, 2)) * 180.0 / std::numbers::pi,
+              std::atan2(0.31, 0.71) * 180.0 / std::numbers::pi, 0.01);
 }
 
 JointAngleOptions Unfiltered() {
@@ -168,8 +170,8 @@ TEST(JointAnglesTest, RecoversTheGeneratorsLegAnglesInAnyWorld) {
 TEST(JointAnglesTest, HeadAndAbdomenPitchFollowThePose) {
   const Skeleton skeleton = FlySkeleton();
   std::vector<synth::FlyPose> poses(3, synth::StandingPose());
-  poses[1].abdomen_pitch = 10.0;  // fly.cc turns the abdomen about +y: its tip goes up
-  poses[2].head_pitch = 10.0;     // nose down
+  poses[1].abdomen_pitch += 10.0;  // fly.cc turns the abdomen about +y: its tip goes up
+  poses[2].head_pitch = 10.0;      // nose down
   const Angles angles = ComputeJointAngles(SyntheticPoints(poses, skeleton), skeleton, kFps, Unfiltered());
   const int abdomen = Column(angles, "abdomen_pitch"), head = Column(angles, "head_pitch");
   // The stripes turn rigidly with the abdomen, so their axis rises by the same 10 degrees.
