@@ -37,9 +37,7 @@ def grey(path):
 
 
 def first_image(images, camera):
-    for name in (f"camera_{camera}_img_0.jpg", f"camera_{camera}_img_000000.jpg", f"camera_{camera}_img_0.png"):
-        if (images / name).exists():
-            return images / name
+    """The camera's frame 0, padded or not (img_0 and img_000000 both sort first)."""
     found = sorted(images.glob(f"camera_{camera}_img_*"))
     return found[0] if found else None
 

@@ -174,7 +174,7 @@ TEST(Calibrate, RealSampleBeatsDeepFly3D) {
 
 TEST(Calibrate, RealSampleFromTheNominalRingGivesAFlyTheCamerasCanSee) {
   // On this telephoto ring a scene and its depth-reversed mirror image project almost alike.
-  // DeepFly3D's calibration is the mirror one: in it, the legs a camera detects lie about 3 mm
+  // DeepFly3D's calibration is the mirror one: in it, the legs a camera detects lie about 3 units
   // behind the legs of the other side. The rig's nominal ring is the physical one, and bundle
   // adjustment from it keeps the detected legs in front.
   DF3D_REQUIRE_SAMPLE(sample);

@@ -10,6 +10,7 @@
 
 #include <fstream>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "df3d/io/npy.h"
@@ -93,6 +94,21 @@ TEST_F(DetectorTest, BatchOfOneGivesTheSameMaps) {
   EXPECT_LT(diff, 1e-4);
 }
 
+// The rms difference between `a` and `b` flipped left to right, map by map.
+double RmsToFlipped(const Heatmaps& a, const Heatmaps& b) {
+  EXPECT_EQ(a.values.size(), b.values.size());
+  const int w = a.width;
+  const std::size_t n = std::min(a.values.size(), b.values.size());
+  double squared = 0;
+  for (std::size_t row = 0; row < n / w; ++row) {
+    for (int x = 0; x < w; ++x) {
+      const double d = a.values[row * w + x] - b.values[row * w + (w - 1 - x)];
+      squared += d * d;
+    }
+  }
+  return std::sqrt(squared / n);
+}
+
 TEST_F(DetectorTest, MirroredNetworkGivesTheMirroredMapsOfTheMirroredImages) {
   // tools/mirror_model.py flips every kernel: on flipped images the maps must be the original
   // network's maps flipped, joint for joint, up to the first convolution's stride-2 grid (which
@@ -102,32 +118,14 @@ TEST_F(DetectorTest, MirroredNetworkGivesTheMirroredMapsOfTheMirroredImages) {
   for (std::size_t i = 0; i < inputs.size(); ++i) cv::flip(inputs[i], flipped[i], 1);
   const Heatmaps original = Detector(Path("model.pt"), {}).Run(inputs);
   const Heatmaps mirrored = Detector(Path("mirrored.pt"), {}).Run(flipped);
-  ASSERT_EQ(original.values.size(), mirrored.values.size());
-  double squared_diff = 0, squared = 0, sum = 0;
-  const int w = original.width;
-  const std::size_t n = original.values.size();
-  for (std::size_t row = 0; row < n / w; ++row) {
-    for (int x = 0; x < w; ++x) {
-      const double a = original.values[row * w + x], b = mirrored.values[row * w + (w - 1 - x)];
-      squared_diff += (a - b) * (a - b);
-      squared += a * a;
-      sum += a;
-    }
-  }
-  const double rms_diff = std::sqrt(squared_diff / n),
-               spread = std::sqrt(squared / n - (sum / n) * (sum / n));
+  const Eigen::Map<const Eigen::ArrayXf> values(original.values.data(), original.values.size());
+  const double spread = std::sqrt((values.cast<double>() - values.cast<double>().mean()).square().mean());
+  const double rms_diff = RmsToFlipped(original, mirrored);
   EXPECT_GT(spread, 0.1);
   EXPECT_LT(rms_diff, 0.01 * spread);
   // Without the flip of the kernels the maps are far apart: the test can tell.
   const Heatmaps unflipped = Detector(Path("model.pt"), {}).Run(flipped);
-  double far = 0;
-  for (std::size_t row = 0; row < n / w; ++row) {
-    for (int x = 0; x < w; ++x) {
-      const double d = original.values[row * w + x] - unflipped.values[row * w + (w - 1 - x)];
-      far += d * d;
-    }
-  }
-  EXPECT_GT(std::sqrt(far / n), 10.0 * rms_diff);
+  EXPECT_GT(RmsToFlipped(original, unflipped), 10.0 * rms_diff);
 }
 
 TEST_F(DetectorTest, ImageOfTheWrongSizeIsRejected) {
