@@ -24,3 +24,6 @@ target_link_libraries(df3d_capture_bench PRIVATE df3d_capture df3d_warnings fmt:
 
 add_executable(df3d_tsne_bench tsne_bench.cc)
 target_link_libraries(df3d_tsne_bench PRIVATE df3d_embed df3d_warnings)
+
+add_executable(df3d_render_bench render_bench.cc)
+target_link_libraries(df3d_render_bench PRIVATE df3d_synth df3d_warnings opencv_imgcodecs)

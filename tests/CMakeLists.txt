@@ -26,6 +26,8 @@ set_tests_properties(cli.df3d_info_on_sample PROPERTIES SKIP_RETURN_CODE 77)
 
 df3d_test(synth behaviour LIBS df3d_synth)
 df3d_test(synth synth LIBS df3d_synth opencv_imgcodecs)
+df3d_test(synth silhouette LIBS df3d_synth)
+target_include_directories(synth_silhouette_test PRIVATE ${CMAKE_SOURCE_DIR}/src/synth)
 
 df3d_test(calibrate costs LIBS df3d_geometry Ceres::ceres)
 target_include_directories(calibrate_costs_test PRIVATE ${CMAKE_SOURCE_DIR}/src/calibrate)

@@ -7,6 +7,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "silhouette.h"
+
 namespace df3d::synth {
 namespace {
 
@@ -20,10 +22,15 @@ double Hash(int x, int y, int z) {
   return ((h ^ (h >> 16)) & 0xffffff) / static_cast<double>(0xffffff);
 }
 
+// std::floor for values well inside int's range, without a library call.
+inline int FloorToInt(double v) {
+  const int i = static_cast<int>(v);
+  return v < i ? i - 1 : i;
+}
+
 double ValueNoise(const Eigen::Vector3d& p) {
-  const Eigen::Vector3d f = p.array().floor();
-  const Eigen::Vector3d t = p - f;
-  const int x = static_cast<int>(f.x()), y = static_cast<int>(f.y()), z = static_cast<int>(f.z());
+  const int x = FloorToInt(p.x()), y = FloorToInt(p.y()), z = FloorToInt(p.z());
+  const Eigen::Vector3d t = p - Eigen::Vector3d(x, y, z);
   const auto lerp = [](double a, double b, double w) { return a + (b - a) * w * w * (3.0 - 2.0 * w); };
   const double x00 = lerp(Hash(x, y, z), Hash(x + 1, y, z), t.x());
   const double x10 = lerp(Hash(x, y + 1, z), Hash(x + 1, y + 1, z), t.x());
@@ -38,6 +45,7 @@ struct CamEllipsoid {
   Eigen::Matrix3d inverse;  // maps a point to the unit sphere's coordinates
   Part part;
   double albedo;
+  Eigen::Vector3d unit_centre;  // inverse * centre
 };
 
 struct CamCapsule {
@@ -55,7 +63,7 @@ struct Hit {
 // from two places, where GCC would otherwise stop inlining them, 20 % of the render time.)
 inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
   const Eigen::Vector3d md = e.inverse * d;
-  const Eigen::Vector3d mc = e.inverse * e.centre;
+  const Eigen::Vector3d& mc = e.unit_centre;
   const double a = md.squaredNorm(), b = -2.0 * md.dot(mc), c = mc.squaredNorm() - 1.0;
   const double disc = b * b - 4.0 * a * c;
   if (disc < 0.0) return -1.0;
@@ -88,23 +96,6 @@ inline double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, 
   t = -bb - std::sqrt(h);
   *normal = (t * d + oc).normalized();
   return t;
-}
-
-// Pixel rectangle covered by a sphere (camera coordinates), clipped to the image.
-cv::Rect Footprint(const Camera& camera, const Eigen::Vector3d& centre, double radius) {
-  if (centre.z() - radius <= 1e-6) return {};
-  const double fx = camera.intrinsics[0], fy = camera.intrinsics[1];
-  const double near = centre.z() - radius;
-  const double u = fx * centre.x() / centre.z() + camera.intrinsics[2];
-  const double v = fy * centre.y() / centre.z() + camera.intrinsics[3];
-  const double ru = fx * (radius + std::abs(centre.x()) * radius / near) / near + 2.0;
-  const double rv = fy * (radius + std::abs(centre.y()) * radius / near) / near + 2.0;
-  const int x0 = std::max(0, static_cast<int>(std::floor(u - ru)));
-  const int y0 = std::max(0, static_cast<int>(std::floor(v - rv)));
-  const int x1 = std::min(camera.width, static_cast<int>(std::ceil(u + ru)) + 1);
-  const int y1 = std::min(camera.height, static_cast<int>(std::ceil(v + rv)) + 1);
-  if (x1 <= x0 || y1 <= y0) return {};
-  return {x0, y0, x1 - x0, y1 - y0};
 }
 
 double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view,
@@ -179,7 +170,9 @@ inline Eigen::Vector3d Ray(const Camera& camera, int x, int y) {
 }
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
-  return {camera.WorldToCamera(e.centre), (rotation * e.axes).inverse(), e.part, e.albedo};
+  const Eigen::Vector3d centre = camera.WorldToCamera(e.centre);
+  const Eigen::Matrix3d inverse = (rotation * e.axes).inverse();
+  return {centre, inverse, e.part, e.albedo, inverse * centre};
 }
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
@@ -194,66 +187,107 @@ cv::Rect CapsuleFootprint(const Camera& camera, const CamCapsule& cc) {
   return Footprint(camera, cc.a, cc.radius) | Footprint(camera, cc.b, cc.radius);
 }
 
-// Draws the fly over what is there, nearest surface first.
+// Calls f(x, y) for the pixels of `box` in the silhouette's spans.
+template <typename Silhouette, typename F>
+void ForEachPixel(const Silhouette& silhouette, const cv::Rect& box, F&& f) {
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const ColumnSpan span = silhouette.Row(y, box);
+    for (int x = span.begin; x < span.end; ++x) f(x, y);
+  }
+}
+
+// The grey level of an ellipsoid's surface point t d (unit: the point in the unit sphere's
+// coordinates; up_local: `up` there, normalised): shading, the abdomen's bands, hair and bristles.
+double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& up_cam,
+                      const CamEllipsoid& ce, const Eigen::Vector3d& up_local, const Eigen::Vector3d& d,
+                      double t, const Eigen::Vector3d& unit) {
+  const Eigen::Vector3d normal = (ce.inverse.transpose() * unit).normalized();
+  double albedo = ce.albedo;
+  if (ce.part == Part::kAbdomen) {
+    // Dark tergite bands across the back and sides, fading towards the belly.
+    const double along = 0.5 * (1.0 - unit.x());  // 0 at the front, 1 at the tip
+    const double band = along * 5.2 - std::floor(along * 5.2);
+    const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
+    if (along > 0.12 && band > 0.70) albedo *= 1.0 - 0.45 * dorsal;
+  }
+  const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
+  double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
+  if (ce.part == Part::kThorax || ce.part == Part::kHead) {
+    // Bristles: short dark marks where a fine noise peaks.
+    const double bristle =
+        ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
+    if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
+  }
+  return Shade(albedo, normal, -d.normalized(), up_cam) * hair;
+}
+
+// Draws the fly over what is there: the nearest surface of each pixel (`surface`: the primitive's
+// index, ellipsoids then capsules, -1 for none), then the body's shading where the body is
+// nearest, so that its costly texture is computed once per pixel.
 void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, cv::Mat& shade,
-             cv::Mat& depth) {
+             cv::Mat& depth, cv::Mat& surface) {
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
-  const auto write = [&](int x, int y, double z, double value) {
+  surface.create(depth.rows, depth.cols, CV_16SC1);
+  surface.setTo(-1);
+  const auto nearer = [&](int x, int y, double z, int index) {
     float& d = depth.at<float>(y, x);
-    if (z < d) {
-      d = static_cast<float>(z);
-      shade.at<float>(y, x) = static_cast<float>(value);
-    }
+    if (!(z < d)) return false;
+    d = static_cast<float>(z);
+    surface.at<std::int16_t>(y, x) = static_cast<std::int16_t>(index);
+    return true;
   };
 
+  std::vector<CamEllipsoid> ellipsoids;
+  std::vector<cv::Rect> ellipsoid_boxes;
+  std::vector<EllipsoidSilhouette> ellipsoid_silhouettes;
   for (const Ellipsoid& e : fly.ellipsoids) {
-    const CamEllipsoid ce = InCamera(camera, rotation, e);
-    const cv::Rect box = EllipsoidFootprint(camera, e, ce);
-    for (int y = box.y; y < box.y + box.height; ++y) {
-      for (int x = box.x; x < box.x + box.width; ++x) {
-        const Eigen::Vector3d d = Ray(camera, x, y);
-        Eigen::Vector3d unit;
-        const double t = IntersectEllipsoid(ce, d, &unit);
-        if (t <= 0.0 || t * d.z() >= depth.at<float>(y, x)) continue;
-        const Eigen::Vector3d normal = (ce.inverse.transpose() * unit).normalized();
-        double albedo = ce.albedo;
-        if (e.part == Part::kAbdomen) {
-          // Dark tergite bands across the back and sides, fading towards the belly.
-          const double along = 0.5 * (1.0 - unit.x());  // 0 at the front, 1 at the tip
-          const double band = along * 5.2 - std::floor(along * 5.2);
-          const Eigen::Vector3d up_local = (ce.inverse * up_cam).normalized();
-          const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
-          if (along > 0.12 && band > 0.70) albedo *= 1.0 - 0.45 * dorsal;
-        }
-        const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
-        double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
-        if (e.part == Part::kThorax || e.part == Part::kHead) {
-          // Bristles: short dark marks where a fine noise peaks.
-          const double bristle =
-              ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
-          if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
-        }
-        write(x, y, t * d.z(), Shade(albedo, normal, -d.normalized(), up_cam) * hair);
-      }
-    }
+    ellipsoids.push_back(InCamera(camera, rotation, e));
+    ellipsoid_boxes.push_back(EllipsoidFootprint(camera, e, ellipsoids.back()));
+    ellipsoid_silhouettes.emplace_back(camera, ellipsoids.back().centre, ellipsoids.back().inverse);
+  }
+  std::vector<CamCapsule> capsules;
+  std::vector<cv::Rect> capsule_boxes;
+  std::vector<CapsuleSilhouette> capsule_silhouettes;
+  for (const Capsule& c : fly.capsules) {
+    capsules.push_back(InCamera(camera, c));
+    capsule_boxes.push_back(CapsuleFootprint(camera, capsules.back()));
+    capsule_silhouettes.emplace_back(camera, capsules.back().a, capsules.back().b, c.radius);
+  }
+  const int first_capsule = static_cast<int>(ellipsoids.size());
+
+  for (int k = 0; k < first_capsule; ++k) {
+    ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
+      const Eigen::Vector3d d = Ray(camera, x, y);
+      Eigen::Vector3d unit;
+      const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
+      if (t > 0.0) nearer(x, y, t * d.z(), k);
+    });
+  }
+  // Legs are translucent: nearly flat shading, softly darker at the rims; cheap enough to shade
+  // every pixel nearer than what is there.
+  for (std::size_t k = 0; k < capsules.size(); ++k) {
+    const int index = first_capsule + static_cast<int>(k);
+    ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+      const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
+      Eigen::Vector3d normal;
+      const double t = IntersectCapsule(capsules[k], unit_d, &normal);
+      if (t <= 0.0 || !nearer(x, y, t * unit_d.z(), index)) return;
+      const double facing = std::abs(normal.dot(unit_d));
+      shade.at<float>(y, x) = static_cast<float>(capsules[k].albedo * (0.72 + 0.28 * facing));
+    });
   }
 
-  for (const Capsule& c : fly.capsules) {
-    const CamCapsule cc = InCamera(camera, c);
-    const cv::Rect box = CapsuleFootprint(camera, cc);
-    for (int y = box.y; y < box.y + box.height; ++y) {
-      for (int x = box.x; x < box.x + box.width; ++x) {
-        const Eigen::Vector3d d = Ray(camera, x, y);
-        const Eigen::Vector3d unit_d = d.normalized();
-        Eigen::Vector3d normal;
-        const double t = IntersectCapsule(cc, unit_d, &normal);
-        if (t <= 0.0) continue;
-        // Legs are translucent: nearly flat shading, softly darker at the rims.
-        const double facing = std::abs(normal.dot(unit_d));
-        write(x, y, t * unit_d.z(), cc.albedo * (0.72 + 0.28 * facing));
-      }
-    }
+  for (int k = 0; k < first_capsule; ++k) {
+    const Eigen::Vector3d up_local = (ellipsoids[k].inverse * up_cam).normalized();
+    ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
+      if (surface.at<std::int16_t>(y, x) != k) return;
+      const Eigen::Vector3d d = Ray(camera, x, y);
+      Eigen::Vector3d unit;
+      const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
+      shade.at<float>(y, x) =
+          static_cast<float>(ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit));
+    });
   }
 }
 
@@ -271,7 +305,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   RenderBuffers& b = *buffers;
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
-  DrawFly(camera_, fly, up_, b.shade, b.depth);
+  DrawFly(camera_, fly, up_, b.shade, b.depth, b.surface);
   if (options_.blur_sigma_px > 0.0) {
     cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
   } else {
