@@ -4,7 +4,7 @@
 #   tools/train_synthetic_model.sh WORK_DIR [build/release] [extra df3d train flags...]
 # WORK_DIR receives the rendered flies (~1.5 GB) and the training folders; the model is copied to
 # models/ only by hand, after reading the scores. Two stages: a network trained from scratch on
-# five flies (WORK_DIR/model), then fine-tuned with three more grooming flies (WORK_DIR/model-groom),
+# five flies (WORK_DIR/model), then fine-tuned with five more grooming flies (WORK_DIR/model-groom),
 # whose front tarsi sweeping the head were the first network's weak point. The extra train flags
 # go to the first stage; a stage whose model.pt exists is not trained again.
 # INITIAL=NET.pt replaces the first stage by a network trained before (how the shipped model was
@@ -35,6 +35,8 @@ synth groom-b 17 160 groom
 synth groom-c 18 160 groom
 synth val-groom 19 20 groom
 synth groom-d 23 160 groom
+synth groom-e 24 160 groom
+synth groom-f 25 160 groom
 
 initial=${INITIAL:-$work/model/model.pt}
 [ -n "${INITIAL:-}" ] || [ -f "$work/model/model.pt" ] ||

@@ -39,7 +39,7 @@ Ellipsoid Abdomen(const FlyPose& pose, double scale) {
   const Eigen::Vector3d centre = kWaist * scale + turn * (Eigen::Vector3d(-0.45, 0.0, -0.04) * scale);
   const Eigen::Matrix3d size = Eigen::Vector3d(1.02 * scale, 0.50 * scale, 0.48 * scale).asDiagonal();
   const Eigen::Matrix3d axes = turn * Rotation(Eigen::Vector3d::UnitY(), 8.0) * size;
-  return {centre, axes, Part::kAbdomen, 0.90};
+  return {centre, axes, Part::kAbdomen, 0.60};
 }
 
 // The antenna's base and tip, head coordinates; y = +1 right, -1 left.
@@ -128,21 +128,27 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     return Eigen::Vector3d(a * s, b * s, c * s).asDiagonal();
   };
   g.ellipsoids.push_back(
-      {Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.92});
+      {Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.62});
   const Eigen::Matrix3d head = HeadRotation(pose);
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
-  g.ellipsoids.push_back({on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.88});
+  g.ellipsoids.push_back({on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.60});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
-        {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.72});
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.85});
+        {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.48});
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.60});
   }
   const Ellipsoid abdomen = Abdomen(pose, s);
   g.ellipsoids.push_back(abdomen);
+  // The wings, folded over the back of the abdomen side by side, a little longer than it.
+  for (const double y : {1.0, -1.0}) {
+    const Eigen::Vector3d centre = abdomen.centre + abdomen.axes * Eigen::Vector3d(0.05, 0.24 * y, 0.78);
+    g.wings.push_back(
+        {centre, abdomen.axes * Eigen::Vector3d(1.08, 0.44, 0.10).asDiagonal(), Part::kWing, 0.62});
+  }
   const auto legs = LegJoints(pose);
   for (const auto& leg : legs) {
     for (int seg = 0; seg < 4; ++seg) {
-      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.80 : 0.68});
+      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.62 : 0.54});
     }
   }
   return g;

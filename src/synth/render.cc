@@ -124,11 +124,11 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
     const double above_edge = edge.y() - y;
     for (int x = 0; x < width; ++x) {
       const double rim = std::exp(-std::pow((above_edge - 3.0) / 2.5, 2)) *
-                         (0.6 + 0.4 * ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)));
+                         std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
       const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 160.0, y / 45.0, 7.0 + camera.id)), 5.0) *
                            std::exp(-above_edge / 60.0);
       row[x] = static_cast<float>(0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
-                                  0.75 * rim + 1.2 * glare);
+                                  0.40 * rim + 1.2 * glare);
     }
   }
 
@@ -157,7 +157,7 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
         const Eigen::Vector3d world = rotation.transpose() * (p - camera.translation);
         const double speckle = 0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012);
         const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
-        write(x, y, p.z(), 0.85 * light * (0.80 + 0.35 * speckle));
+        write(x, y, p.z(), 0.75 * light * (0.80 + 0.35 * speckle));
       }
     }
   }
@@ -204,11 +204,13 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   const Eigen::Vector3d normal = (ce.inverse.transpose() * unit).normalized();
   double albedo = ce.albedo;
   if (ce.part == Part::kAbdomen) {
-    // Dark tergite bands across the back and sides, fading towards the belly.
+    // Dark tergite bands across the back and sides, soft-edged, fading towards the belly; one
+    // every eighth of the length, so that the stripe keypoints (at 3/8, 5/8 and 7/8) lie on bands.
     const double along = 0.5 * (1.0 - unit.x());  // 0 at the front, 1 at the tip
-    const double band = along * 5.2 - std::floor(along * 5.2);
+    const double phase = along * 8.0 - std::round(along * 8.0);
+    const double core = std::clamp(1.0 - std::abs(phase) / 0.24, 0.0, 1.0);
     const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
-    if (along > 0.12 && band > 0.70) albedo *= 1.0 - 0.45 * dorsal;
+    if (along > 0.18) albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
   }
   const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
   double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
@@ -219,6 +221,30 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
   }
   return Shade(albedo, normal, -d.normalized(), up_cam) * hair;
+}
+
+// Blends a wing over what is in front of which it lies: a faint, even membrane with a few dark
+// veins along it and a darker rim, neither hiding nor changing the depth.
+void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& sheet, cv::Mat& shade,
+              const cv::Mat& depth) {
+  constexpr double kOpacity = 0.30;
+  const CamEllipsoid wing = InCamera(camera, rotation, sheet);
+  const cv::Rect box = EllipsoidFootprint(camera, sheet, wing);
+  const EllipsoidSilhouette silhouette(camera, wing.centre, wing.inverse);
+  ForEachPixel(silhouette, box, [&](int x, int y) {
+    const Eigen::Vector3d d = Ray(camera, x, y);
+    Eigen::Vector3d unit;
+    const double t = IntersectEllipsoid(wing, d, &unit);
+    if (t <= 0.0 || t * d.z() >= depth.at<float>(y, x)) return;
+    // unit: x along the wing, y across it; veins at fixed places across, the rim near the edge.
+    const double across = unit.y();
+    double value = wing.albedo;
+    for (const double vein : {-0.55, -0.1, 0.35})
+      value *= 1.0 - 0.35 * std::exp(-std::pow((across - vein) / 0.05, 2));
+    value *= 1.0 - 0.3 * std::clamp((unit.head<2>().norm() - 0.85) / 0.15, 0.0, 1.0);
+    float& s = shade.at<float>(y, x);
+    s = static_cast<float>((1.0 - kOpacity) * s + kOpacity * value);
+  });
 }
 
 // Draws the fly over what is there: the nearest surface of each pixel (`surface`: the primitive's
@@ -289,6 +315,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
           static_cast<float>(ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit));
     });
   }
+  for (const Ellipsoid& wing : fly.wings) DrawWing(camera, rotation, wing, shade, depth);
 }
 
 }  // namespace

@@ -78,9 +78,11 @@ CameraGroup RoughCameras(const Rig& rig, const CameraGroup& truth, std::uint64_t
 Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const BodyFrame& frame) {
   Scene scene;
   scene.fly = body_geometry;
-  for (auto& e : scene.fly.ellipsoids) {
-    e.centre = frame.ToWorld(e.centre);
-    e.axes = frame.axes * e.axes;
+  for (auto* ellipsoids : {&scene.fly.ellipsoids, &scene.fly.wings}) {
+    for (auto& e : *ellipsoids) {
+      e.centre = frame.ToWorld(e.centre);
+      e.axes = frame.axes * e.axes;
+    }
   }
   for (auto& c : scene.fly.capsules) {
     c.a = frame.ToWorld(c.a);

@@ -38,7 +38,7 @@ struct FlyPose {
 FlyPose StandingPose();
 
 // What the renderer draws: ellipsoids and capsules in the body frame.
-enum class Part { kThorax, kHead, kEye, kAbdomen, kLeg, kAntenna };
+enum class Part { kThorax, kHead, kEye, kAbdomen, kLeg, kAntenna, kWing };
 
 struct Ellipsoid {
   Eigen::Vector3d centre;
@@ -57,6 +57,9 @@ struct Capsule {
 struct FlyGeometry {
   std::vector<Ellipsoid> ellipsoids;
   std::vector<Capsule> capsules;
+  // Translucent sheets (the folded wings): blended over what is behind them, so they hide
+  // nothing and take no part in the depth test.
+  std::vector<Ellipsoid> wings;
 };
 
 // Sizes of one fly in the units of DeepFly3D's calibrations (its "millimetres"): the leg segments
