@@ -46,6 +46,24 @@ Ellipsoid Abdomen(const FlyPose& pose, double scale) {
 Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.07 * y, 0.06}; }
 Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.08 * y, 0.12}; }
 
+// `count` bristles of `length` on the upper two thirds of an ellipsoid, spread evenly (a golden
+// angle spiral), each leaning backwards from the surface normal; the same pattern on every fly,
+// as a fly's bristles are.
+void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Capsule>* bristles) {
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  const Eigen::Matrix3d normals = part.axes.inverse().transpose();
+  for (int k = 0; k < count; ++k) {
+    const double z = 1.0 - 1.3 * (k + 0.5) / count;  // from the top down to a third below the middle
+    const double ring = std::sqrt(1.0 - z * z);
+    const Eigen::Vector3d unit(ring * std::cos(golden * k), ring * std::sin(golden * k), z);
+    const Eigen::Vector3d base = part.centre + part.axes * unit;
+    const Eigen::Vector3d normal = (normals * unit).normalized();
+    const Eigen::Vector3d direction = (normal - 1.2 * Eigen::Vector3d::UnitX()).normalized();
+    const double scale = 0.6 + 0.4 * std::abs(std::sin(7.3 * k));  // lengths differ
+    bristles->push_back({base, base + length * scale * direction, 0.035 * length, Part::kBristle, 0.42});
+  }
+}
+
 }  // namespace
 
 FlyPose StandingPose() {
@@ -145,6 +163,9 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     g.wings.push_back(
         {centre, abdomen.axes * Eigen::Vector3d(1.08, 0.44, 0.10).asDiagonal(), Part::kWing, 0.62});
   }
+  AddBristles(g.ellipsoids[0], 40, 0.16 * s, &g.bristles);  // thorax
+  AddBristles(g.ellipsoids[1], 16, 0.10 * s, &g.bristles);  // head
+  AddBristles(abdomen, 48, 0.06 * s, &g.bristles);
   const auto legs = LegJoints(pose);
   for (const auto& leg : legs) {
     for (int seg = 0; seg < 4; ++seg) {

@@ -127,8 +127,11 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
                          std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
       const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 160.0, y / 45.0, 7.0 + camera.id)), 5.0) *
                            std::exp(-above_edge / 60.0);
+      // Long horizontal reflections on the holder's glossy underside, brightest near its edge.
+      const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
+                            std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
-                                  0.40 * rim + 1.2 * glare);
+                                  0.40 * rim + 1.2 * glare + 1.3 * streak);
     }
   }
 
@@ -314,6 +317,16 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
       shade.at<float>(y, x) =
           static_cast<float>(ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit));
     });
+  }
+  for (const Capsule& bristle : fly.bristles) {
+    const CamCapsule hair = InCamera(camera, bristle);
+    ForEachPixel(CapsuleSilhouette(camera, hair.a, hair.b, hair.radius), CapsuleFootprint(camera, hair),
+                 [&](int x, int y) {
+                   const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
+                   Eigen::Vector3d normal;
+                   const double t = IntersectCapsule(hair, unit_d, &normal);
+                   if (t > 0.0 && t * unit_d.z() < depth.at<float>(y, x)) shade.at<float>(y, x) = hair.albedo;
+                 });
   }
   for (const Ellipsoid& wing : fly.wings) DrawWing(camera, rotation, wing, shade, depth);
 }

@@ -84,9 +84,11 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
       e.axes = frame.axes * e.axes;
     }
   }
-  for (auto& c : scene.fly.capsules) {
-    c.a = frame.ToWorld(c.a);
-    c.b = frame.ToWorld(c.b);
+  for (auto* capsules : {&scene.fly.capsules, &scene.fly.bristles}) {
+    for (auto& c : *capsules) {
+      c.a = frame.ToWorld(c.a);
+      c.b = frame.ToWorld(c.b);
+    }
   }
   scene.ball_radius = 9.0;
   scene.ball_centre =

@@ -38,7 +38,7 @@ struct FlyPose {
 FlyPose StandingPose();
 
 // What the renderer draws: ellipsoids and capsules in the body frame.
-enum class Part { kThorax, kHead, kEye, kAbdomen, kLeg, kAntenna, kWing };
+enum class Part { kThorax, kHead, kEye, kAbdomen, kLeg, kAntenna, kWing, kBristle };
 
 struct Ellipsoid {
   Eigen::Vector3d centre;
@@ -60,6 +60,9 @@ struct FlyGeometry {
   // Translucent sheets (the folded wings): blended over what is behind them, so they hide
   // nothing and take no part in the depth test.
   std::vector<Ellipsoid> wings;
+  // Bristles: hairs too thin to hide anything, drawn where nothing is in front of them but
+  // taking no part in the depth test either.
+  std::vector<Capsule> bristles;
 };
 
 // Sizes of one fly in the units of DeepFly3D's calibrations (its "millimetres"): the leg segments
