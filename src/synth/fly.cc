@@ -145,11 +145,13 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const auto diagonal = [s](double a, double b, double c) -> Eigen::Matrix3d {
     return Eigen::Vector3d(a * s, b * s, c * s).asDiagonal();
   };
-  g.ellipsoids.push_back(
-      {Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax, 0.62});
+  const Ellipsoid thorax{Eigen::Vector3d(0.10, 0.0, 0.05) * s, diagonal(0.55, 0.42, 0.45), Part::kThorax,
+                         0.62};
+  g.ellipsoids.push_back(thorax);
   const Eigen::Matrix3d head = HeadRotation(pose);
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
-  g.ellipsoids.push_back({on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.60});
+  const Ellipsoid head_shape{on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.60};
+  g.ellipsoids.push_back(head_shape);
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
         {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.48});
@@ -163,8 +165,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     g.wings.push_back(
         {centre, abdomen.axes * Eigen::Vector3d(1.08, 0.44, 0.10).asDiagonal(), Part::kWing, 0.62});
   }
-  AddBristles(g.ellipsoids[0], 40, 0.16 * s, &g.bristles);  // thorax
-  AddBristles(g.ellipsoids[1], 16, 0.10 * s, &g.bristles);  // head
+  AddBristles(thorax, 40, 0.16 * s, &g.bristles);
+  AddBristles(head_shape, 16, 0.10 * s, &g.bristles);
   AddBristles(abdomen, 48, 0.06 * s, &g.bristles);
   const auto legs = LegJoints(pose);
   for (const auto& leg : legs) {

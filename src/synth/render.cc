@@ -54,11 +54,6 @@ struct CamCapsule {
   double albedo;
 };
 
-struct Hit {
-  double depth = std::numeric_limits<double>::infinity();
-  double shade = 0.0;
-};
-
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (`inline` here and below: called per pixel
 // from two places, where GCC would otherwise stop inlining them, 20 % of the render time.)
 inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
@@ -218,7 +213,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
   double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
   if (ce.part == Part::kThorax || ce.part == Part::kHead) {
-    // Bristles: short dark marks where a fine noise peaks.
+    // Bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =
         ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
     if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
@@ -226,8 +221,8 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   return Shade(albedo, normal, -d.normalized(), up_cam) * hair;
 }
 
-// Blends a wing over what is in front of which it lies: a faint, even membrane with a few dark
-// veins along it and a darker rim, neither hiding nor changing the depth.
+// Blends a wing over what lies behind it: a faint, even membrane with a few dark veins along it
+// and a darker rim, hiding nothing and leaving the depth as it is.
 void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& sheet, cv::Mat& shade,
               const cv::Mat& depth) {
   constexpr double kOpacity = 0.30;
