@@ -30,6 +30,12 @@ synth train-trial 15 160 trial MDN
 synth val-forward 16 20 forward
 synth test-groom 21 30 groom
 synth test-forward 22 30 forward
+# More held-out flies: one 30-frame fly's RMSE turns on two or three gross errors.
+synth test-groom-26 26 30 groom
+synth test-groom-27 27 30 groom
+synth test-groom-28 28 30 groom
+synth test-forward-29 29 30 forward
+synth test-forward-30 30 30 forward
 # Second stage: more grooming animals, and a grooming fly in validation.
 synth groom-b 17 160 groom
 synth groom-c 18 160 groom
@@ -49,7 +55,7 @@ initial=${INITIAL:-$work/model/model.pt}
     --out "$work/model-groom" --initial "$initial" --batch 2 --lr 1e-4 --patience 2 \
     --epoch-examples 2000 --epochs 8 --name "synthetic-fly"
 
-for t in test-groom test-forward; do
-  "$df3d" -q pose2d "$work/$t" --model "$work/model-groom/model.pt"
-  "$df3d" eval2d "$work/$t" | head -2
+for t in "$work"/test-*/; do
+  "$df3d" -q pose2d "$t" --model "$work/model-groom/model.pt"
+  "$df3d" eval2d "$t" | head -2
 done
