@@ -123,6 +123,12 @@ void SetLearningRate(torch::optim::RMSprop& optimizer, double lr) {
 
 }  // namespace
 
+bool IsBetterEpoch(double pck, double loss, double best_pck, double best_pck_loss) {
+  // The same validation joints every epoch: PCKs are equal or 1/n apart (1e-9 absorbs rounding).
+  if (pck > best_pck + 1e-9) return true;
+  return pck > best_pck - 1e-9 && loss < best_pck_loss;
+}
+
 std::vector<EpochReport> TrainNetwork(const TrainingSet& train, const TrainingSet& validation,
                                       const RigSetup& setup, const fs::path& out, const TrainOptions& options,
                                       const std::function<void(const EpochReport&)>& report) {
@@ -137,10 +143,14 @@ std::vector<EpochReport> TrainNetwork(const TrainingSet& train, const TrainingSe
 
   ModelInfo info;
   pose2d::HourglassNet net{nullptr};
-  // best_loss drives the learning rate, best_pck which epoch is model.pt (as pytorch-pose keeps
-  // its most accurate checkpoint).
-  nlohmann::json state = {
-      {"epoch", 0}, {"best_loss", 1e300}, {"best_pck", -1.0}, {"lr", options.learning_rate}, {"stale", 0}};
+  // best_loss drives the learning rate; best_pck, then the loss of that model (best_pck_loss),
+  // which epoch is model.pt (as pytorch-pose keeps its most accurate checkpoint).
+  nlohmann::json state = {{"epoch", 0},
+                          {"best_loss", 1e300},
+                          {"best_pck", -1.0},
+                          {"best_pck_loss", 1e300},
+                          {"lr", options.learning_rate},
+                          {"stale", 0}};
   if (options.resume) {
     if (!fs::exists(last) || !fs::exists(state_file)) {
       ThrowInputError("{}: nothing to resume (no last.pt and train_state.json)", out.string());
@@ -202,11 +212,13 @@ std::vector<EpochReport> TrainNetwork(const TrainingSet& train, const TrainingSe
     r.val_pck = v.pck;
     r.val_rmse_px = v.rmse;
     r.learning_rate = state["lr"].get<double>();
-    // Without validation examples the training loss stands in, and the last epoch is the best.
+    // Without validation examples the training loss stands in, and decides alone.
     const double pck = validation.examples.empty() ? 1.0 : r.val_pck;
-    r.best = pck >= state.value("best_pck", -1.0);
+    r.best =
+        IsBetterEpoch(pck, r.val_loss, state.value("best_pck", -1.0), state.value("best_pck_loss", 1e300));
     if (r.best) {
       state["best_pck"] = pck;
+      state["best_pck_loss"] = r.val_loss;
       pose2d::SaveModel(out / "model.pt", net, info);
     }
     if (r.val_loss < state["best_loss"].get<double>()) {

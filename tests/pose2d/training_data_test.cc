@@ -9,6 +9,7 @@
 
 #include "df3d/pose2d/evaluate.h"
 #include "df3d/pose2d/peaks.h"
+#include "df3d/pose2d/train.h"
 #include "df3d/util/error.h"
 #include "testing.h"
 
@@ -151,6 +152,14 @@ TEST(Evaluate2D, PckAndRmseSkipInnerJointsAndCountMissedOnes) {
   EXPECT_EQ(eval.errors.OfJoint(tip).count(), 2u);
   EXPECT_FALSE(EvaluatedJoint("LH_body_coxa"));
   EXPECT_TRUE(EvaluatedJoint("L_antenna"));
+}
+
+TEST(Train, ModelPtIsTheBestPckThenTheLowerLoss) {
+  EXPECT_TRUE(IsBetterEpoch(0.5, 1.0, -1.0, 1e300)) << "the first epoch";
+  EXPECT_TRUE(IsBetterEpoch(0.999, 2e-5, 0.998, 1e-5)) << "a higher PCK wins whatever the loss";
+  EXPECT_FALSE(IsBetterEpoch(0.998, 1e-6, 0.999, 1e-5)) << "a lower PCK loses whatever the loss";
+  EXPECT_TRUE(IsBetterEpoch(0.999, 9.4e-6, 0.999, 9.9e-6)) << "a tie goes to the lower loss";
+  EXPECT_FALSE(IsBetterEpoch(0.999, 9.6e-6, 0.999, 9.4e-6)) << "not to the later epoch";
 }
 
 }  // namespace

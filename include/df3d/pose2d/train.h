@@ -42,8 +42,13 @@ struct EpochReport {
   double val_rmse_px = 0;
   double learning_rate = 0;
   double seconds = 0;
-  bool best = false;  // the best validation PCK so far: written to model.pt
+  bool best = false;  // the best so far (IsBetterEpoch): written to model.pt
 };
+
+// Whether an epoch's network replaces model.pt: a higher validation PCK than the best so far, or
+// the same PCK and a lower validation loss than that model's (on synthetic flies the PCK stays
+// at 0.999 for epochs on end, and a tie would otherwise go to whichever epoch came last).
+bool IsBetterEpoch(double pck, double loss, double best_pck, double best_pck_loss);
 
 // Trains into `out` (created). `report` is called after every epoch. Throws InputError for
 // unusable input (no examples, a missing image, a model that does not match the labels).
