@@ -1,8 +1,8 @@
 // Where the synthetic renderer's time goes, per image: the fly drawn over the background (ray
 // casting and shading: a render less the render of an empty fly), the rest of a render (the
 // background copied, blur, sensor noise, 8-bit conversion), and JPEG encoding as `df3d synth`
-// writes it. One thread; each figure is the minimum over the
-// rounds of the mean over the frames, so that a busy shared machine inflates it least.
+// writes it. One thread; each figure is the minimum over the rounds of the mean over the
+// frames, so that a busy shared machine inflates it least.
 //
 //   df3d_render_bench [FRAMES [ROUNDS [SEED]]]
 #include <algorithm>
@@ -29,8 +29,8 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int frames = argc > 1 ? std::atoi(argv[1]) : 40;
-  const int rounds = argc > 2 ? std::atoi(argv[2]) : 5;
+  const int frames = std::max(1, argc > 1 ? std::atoi(argv[1]) : 40);
+  const int rounds = std::max(1, argc > 2 ? std::atoi(argv[2]) : 5);
   const std::uint64_t seed = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 5;
   const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
   const Rig& rig = setup.rig;
