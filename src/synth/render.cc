@@ -246,14 +246,16 @@ void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellip
 }
 
 // Draws the fly over what is there: the nearest surface of each pixel (`surface`: the primitive's
-// index, ellipsoids then capsules, -1 for none), then the body's shading where the body is
-// nearest, so that its costly texture is computed once per pixel.
+// index, ellipsoids then capsules, -1 for none; `ray_length`: where it is an ellipsoid, the ray's
+// t there), then the body's shading where the body is nearest, so that its costly texture is
+// computed once per pixel.
 void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, cv::Mat& shade,
-             cv::Mat& depth, cv::Mat& surface) {
+             cv::Mat& depth, cv::Mat& surface, cv::Mat& ray_length) {
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
   surface.create(depth.rows, depth.cols, CV_16SC1);
   surface.setTo(-1);
+  ray_length.create(depth.rows, depth.cols, CV_64FC1);  // t of the nearest ellipsoid, where one is
   const auto nearer = [&](int x, int y, double z, int index) {
     float& d = depth.at<float>(y, x);
     if (!(z < d)) return false;
@@ -285,7 +287,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
       const Eigen::Vector3d d = Ray(camera, x, y);
       Eigen::Vector3d unit;
       const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
-      if (t > 0.0) nearer(x, y, t * d.z(), k);
+      if (t > 0.0 && nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
     });
   }
   // Legs are translucent: nearly flat shading, softly darker at the rims; cheap enough to shade
@@ -307,8 +309,9 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
       if (surface.at<std::int16_t>(y, x) != k) return;
       const Eigen::Vector3d d = Ray(camera, x, y);
-      Eigen::Vector3d unit;
-      const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
+      const double t = ray_length.at<double>(y, x);
+      const Eigen::Vector3d unit =
+          t * (ellipsoids[k].inverse * d) - ellipsoids[k].unit_centre;  // as intersected
       shade.at<float>(y, x) =
           static_cast<float>(ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit));
     });
@@ -340,7 +343,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   RenderBuffers& b = *buffers;
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
-  DrawFly(camera_, fly, up_, b.shade, b.depth, b.surface);
+  DrawFly(camera_, fly, up_, b.shade, b.depth, b.surface, b.ray_length);
   if (options_.blur_sigma_px > 0.0) {
     cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
   } else {

@@ -28,7 +28,7 @@ struct View {
 
 // Images a render works in, kept between renders so that their memory is reused.
 struct RenderBuffers {
-  cv::Mat shade, depth, surface, blurred, noise, image;
+  cv::Mat shade, depth, surface, ray_length, blurred, noise, image;
 };
 
 // Renders the views of one camera: the background (holder, ball), which does not move, is drawn
