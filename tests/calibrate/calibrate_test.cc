@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <nlohmann/json.hpp>
 
 #include "df3d/calibrate/evaluate.h"
@@ -186,10 +188,19 @@ TEST(Calibrate, RealSampleFromTheNominalRingGivesAFlyTheCamerasCanSee) {
   EXPECT_LE(result.after.overall_mean_px, 2.94);  // DeepFly3D's own calibration: 2.94 px
   const Points3D points = TriangulateDetections(set, result.cameras, FlyRig().skeleton, {}).points;
   const Skeleton& skeleton = FlyRig().skeleton;
-  // Cameras 0-2 detect the R legs, 4-6 the L legs: each camera's tarsus tips must be nearer.
-  for (const int id : {0, 1, 2, 4, 5, 6}) {
-    const Camera& camera = result.cameras.cameras[id];
-    const bool sees_right = id < 3;
+  // Each side camera (its `sees` has one side's hind leg) detects that side's legs: their tarsus
+  // tips must be nearer to it than the other side's.
+  const Rig& rig = FlyRig().rig;
+  int side_cameras = 0;
+  for (const RigCamera& rig_camera : rig.cameras) {
+    const auto sees = [&](const char* limb) {
+      return std::find(rig_camera.sees.begin(), rig_camera.sees.end(), limb) != rig_camera.sees.end();
+    };
+    if (sees("RH") == sees("LH")) continue;  // the front camera: both sides or neither
+    ++side_cameras;
+    const int id = rig_camera.id;
+    const Camera& camera = result.cameras.cameras[rig.CameraIndex(id)];
+    const bool sees_right = sees("RH");
     double nearer = 0.0;
     int count = 0;
     for (const char* leg : {"F", "M", "H"}) {
@@ -207,6 +218,7 @@ TEST(Calibrate, RealSampleFromTheNominalRingGivesAFlyTheCamerasCanSee) {
     ASSERT_GT(count, 20) << "camera " << id;
     EXPECT_GT(nearer / count, 1.5) << "camera " << id << ": its legs are not in front";
   }
+  EXPECT_EQ(side_cameras, 6);
 }
 
 TEST(Calibrate, BadInputIsNamed) {
