@@ -4,6 +4,9 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "df3d/io/manifest.h"
 #include "df3d/io/npy.h"
@@ -79,7 +82,22 @@ TEST(Pose2dCli, TrainsResumesDetectsAndScores) {
   r = RunDf3d(resume);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(Lines(out / "training.csv"), 3);
-  EXPECT_EQ(nlohmann::json::parse(ReadTextFile(out / "train_state.json"))["epoch"], 2);
+  const nlohmann::json state = nlohmann::json::parse(ReadTextFile(out / "train_state.json"));
+  EXPECT_EQ(state["epoch"], 2);
+  // model.pt is the last epoch marked best, and the state keeps its validation loss: the one a
+  // later epoch of the same PCK must beat.
+  std::ifstream csv(out / "training.csv");
+  double best_loss = -1.0;
+  for (std::string line; std::getline(csv, line);) {
+    if (line.rfind("epoch", 0) == 0) continue;
+    std::vector<std::string> fields;
+    std::stringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+    ASSERT_EQ(fields.size(), 8u) << line;
+    if (fields[7] == "1") best_loss = std::stod(fields[2]);
+  }
+  ASSERT_GT(best_loss, 0.0) << "an epoch is marked best";
+  EXPECT_NEAR(state["best_pck_loss"].get<double>(), best_loss, 1e-5 * best_loss);
 
   r = RunDf3d({"-q", "pose2d", val.string(), "--model", (out / "last.pt").string(), "--threads", "2"});
   ASSERT_EQ(r.code, 0) << r.err;
