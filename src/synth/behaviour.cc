@@ -36,8 +36,9 @@ FlyPose Walk(double t, double frequency, double direction) {
     }
     LegAngles a = Standing(pair);
     a.yaw += direction * kSwing[pair] * yaw;
-    a.coxa += 12.0 * lift;
-    a.tibia -= 28.0 * lift;
+    a.coxa += 10.0 * lift;  // at the top of the swing the tarsus is about 0.2 above the ball
+    a.femur += 10.0 * lift;
+    a.tibia -= 30.0 * lift;
     a.tarsus += 15.0 * lift;
     pose.legs[leg] = a;
   }
@@ -52,7 +53,7 @@ FlyPose Groom(double t, double frequency) {
   for (const int leg : {static_cast<int>(kRF), static_cast<int>(kLF)}) {
     const double phase = 2.0 * M_PI * frequency * t + (leg == kRF ? 0.0 : M_PI);
     LegAngles& a = pose.legs[leg];
-    a.yaw = 40.0 + 5.0 * std::sin(phase);  // the leg plane turned to point ahead
+    a.yaw = 22.0 + 5.0 * std::sin(phase);  // the leg plane turned to point ahead
     a.coxa = 10.0;
     a.femur = 80.0 + 8.0 * std::sin(phase);  // femur raised in front of the head
     a.tibia = -140.0 + 25.0 * std::sin(phase + 0.6);

@@ -1,7 +1,9 @@
 #include "df3d/synth/fly.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace df3d::synth {
@@ -66,11 +68,15 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
 
 }  // namespace
 
+// The stance of the sample: its joints triangulated and put in the frame of its coxae, then the
+// planar leg that comes nearest (least squares; bench/synth_stance.py compares the result), with
+// the middle coxa pointing straight enough down to leave the thorax. The coxae point down, the
+// femora out and up, the tibiae steeply down, and the tarsi rest on the ball's shoulders.
 FlyPose StandingPose() {
   FlyPose pose;
-  const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -60.0, 70.0, -95.0, 50.0},
-                                          LegAngles{0.0, -58.0, 80.0, -95.0, 45.0},
-                                          LegAngles{0.0, -62.0, 85.0, -90.0, 40.0}};
+  const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -100.0, 95.0, -49.0, 22.0},
+                                          LegAngles{0.0, -100.0, 140.0, -126.0, 50.0},
+                                          LegAngles{0.0, -111.0, 155.0, -126.0, 54.0}};
   for (int leg = 0; leg < kNumLegs; ++leg) pose.legs[leg] = pairs[leg % 3];
   return pose;
 }
@@ -84,9 +90,16 @@ FlyModel::FlyModel(std::uint64_t seed) {
     for (auto& length : pair) length *= variation * (1.0 + 0.02 * std::clamp(normal(rng), -2.0, 2.0));
   }
   for (auto& attachment : dimensions_.attachments) attachment *= variation;
-  // The ball touches the tarsus tips of the middle legs standing.
-  const auto joints = LegJoints(StandingPose());
-  ground_height_ = joints[kRM][4].z();
+  // The ball, centred a little behind the thorax, as high as it can be with every standing
+  // tarsus tip kClearance above it: a tip in the ball, however little, would be hidden from the
+  // cameras that see it at a grazing angle.
+  constexpr double kClearance = 0.06;
+  const double r = ball_.radius + kClearance;
+  ball_.centre = Eigen::Vector3d(-0.15, 0.0, std::numeric_limits<double>::infinity());
+  for (const auto& leg : LegJoints(StandingPose())) {
+    const Eigen::Vector3d d = leg[4] - ball_.centre;
+    ball_.centre.z() = std::min(ball_.centre.z(), leg[4].z() - std::sqrt(r * r - d.x() * d.x() - d.y() * d.y()));
+  }
 }
 
 std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> FlyModel::LegJoints(const FlyPose& pose) const {

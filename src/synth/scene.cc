@@ -90,9 +90,8 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
       c.b = frame.ToWorld(c.b);
     }
   }
-  scene.ball_radius = 9.0;
-  scene.ball_centre =
-      frame.ToWorld(Eigen::Vector3d(-0.15, 0.0, fly.ground_height() - scene.ball_radius + 0.02));
+  scene.ball_radius = fly.ball().radius;
+  scene.ball_centre = frame.ToWorld(fly.ball().centre);
   scene.holder_edge = frame.ToWorld(Eigen::Vector3d(0.1, 0.0, 0.46 * fly.dimensions().scale));
   scene.up = frame.axes.col(2);
   return scene;

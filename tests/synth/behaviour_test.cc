@@ -44,9 +44,17 @@ TEST(FlyModel, RealSizesMirrorSymmetryAndRigidBones) {
       }
     }
   }
-  // Standing, the tarsus tips of the middle legs rest on the ball.
-  EXPECT_NEAR(standing[kRM][4].z(), fly.ground_height(), 1e-12);
-  EXPECT_LT(fly.ground_height(), -1.0);
+  // Standing, every tarsus tip rests on the ball's shoulders: just above its surface (inside,
+  // it would be hidden at grazing angles), well below its top and far out from the midline,
+  // so that the ball fills the space under the legs as in the recordings.
+  const Ball& ball = fly.ball();
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Eigen::Vector3d tip = standing[leg][4];
+    EXPECT_GT((tip - ball.centre).norm(), ball.radius + 0.02) << "leg " << leg;
+    EXPECT_LT((tip - ball.centre).norm(), ball.radius + 0.15) << "leg " << leg;
+    EXPECT_GT(std::abs(tip.y()), 0.9) << "leg " << leg;
+  }
+  EXPECT_GT(ball.centre.z() + ball.radius, standing[kRM][4].z() + 0.15);
 }
 
 TEST(FlyModel, SeedsGiveDifferentFliesAndTheSameSeedTheSameFly) {

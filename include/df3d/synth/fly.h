@@ -76,12 +76,20 @@ struct FlyDimensions {
   std::array<std::array<double, 4>, 3> segments = {
       {{0.52, 0.95, 0.77, 0.86}, {0.39, 1.12, 1.03, 1.13}, {0.38, 1.12, 1.06, 1.17}}};
   // Body-coxa attachment of the right leg of each pair (the left is its mirror image).
-  // Heights as the sample's detections place the body_coxa joints (bench/synth_realism.py).
+  // Heights as the sample's detections place the body_coxa joints (bench/synth_realism.py), on
+  // the thorax's side. The sample's triangulate 0.2-0.35 nearer the midline (bench/synth_stance.py),
+  // where these would lie inside the thorax and be hidden in every camera.
   std::array<Eigen::Vector3d, 3> attachments = {Eigen::Vector3d(0.51, 0.565, 0.06),
                                                 Eigen::Vector3d(0.14, 0.59, -0.14),
                                                 Eigen::Vector3d(-0.20, 0.51, -0.25)};
   // Base direction of each leg pair's plane, degrees from lateral towards the head.
-  std::array<double, 3> base_yaw = {60.0, 5.0, -42.0};
+  std::array<double, 3> base_yaw = {78.0, 8.0, -53.0};
+};
+
+// The treadmill ball, body frame.
+struct Ball {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 9.0;  // units of the calibration, as the sample's ball images
 };
 
 class FlyModel {
@@ -97,12 +105,13 @@ class FlyModel {
   std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> LegJoints(const FlyPose& pose) const;
   FlyGeometry Geometry(const FlyPose& pose) const;
 
-  // Height (body z) of the top of the ball: where the standing fly's tarsi rest.
-  double ground_height() const { return ground_height_; }
+  // The ball the fly stands on, as high as the standing tarsi let it be: they all rest on its
+  // shoulders, within a few hundredths of a unit of each other, as the sample's do.
+  const Ball& ball() const { return ball_; }
 
  private:
   FlyDimensions dimensions_;
-  double ground_height_ = 0.0;
+  Ball ball_;
 };
 
 }  // namespace df3d::synth

@@ -1,0 +1,77 @@
+#!/usr/bin/python3
+"""The synthetic fly's stance against a real fly's, in 3D.
+
+  bench/synth_stance.py REAL_POINTS3D SYNTH_POINTS3D
+
+Both files are points3d.csv (Anipose's layout): REAL_POINTS3D triangulated from the sample
+(`df3d calibrate` then `df3d triangulate` on DeepFly3D's detections, as tools/demo.sh does);
+SYNTH_POINTS3D a `df3d synth` experiment's truth/points3d.csv. Each frame is put in a body frame
+made from its six body-coxa points: origin at their mean, forward from the hind to the front
+coxae, lateral from the left to the right coxae (made orthogonal), up perpendicular to both
+(the side the tarsus tips are not on). Prints, per leg pair and joint (then the antennae and the abdomen's stripes), the median over frames
+and over the left and right sides of (forward, |lateral|, up), real against synthetic, in the
+units of the calibration, and the difference.
+"""
+import csv
+import sys
+
+import numpy as np
+
+PAIRS = ["F", "M", "H"]
+JOINTS = ["body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus", "tarsus_tip"]
+# Per side, one of each: where the head and the abdomen are in the coxae's frame.
+BODY = ["antenna", "stripe_1", "stripe_2", "stripe_3"]
+
+
+def read(path):
+    """{joint: (frames, 3) array}, NaN where missing."""
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    names = sorted({k[:-2] for k in rows[0] if k.endswith("_x")})
+    return {n: np.array([[float(r[f"{n}_{a}"]) for a in "xyz"] for r in rows]) for n in names}
+
+
+def body_frames(points):
+    """Per frame: origin (3,) and rotation rows (forward, right, up)."""
+    coxa = {f"{s}{p}": points[f"{s}{p}_body_coxa"] for s in "RL" for p in PAIRS}
+    origin = np.mean(list(coxa.values()), axis=0)
+    forward = (coxa["RF"] + coxa["LF"]) - (coxa["RH"] + coxa["LH"])
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    right = sum(coxa[f"R{p}"] - coxa[f"L{p}"] for p in PAIRS)
+    right -= np.sum(right * forward, axis=1, keepdims=True) * forward
+    right /= np.linalg.norm(right, axis=1, keepdims=True)
+    up = np.cross(right, forward)
+    tips = np.mean([points[f"{s}{p}_tarsus_tip"] for s in "RL" for p in PAIRS], axis=0) - origin
+    if np.nanmedian(np.sum(tips * up, axis=1)) > 0:
+        up = -up
+    return origin, np.stack([forward, right, up], axis=1)
+
+
+def stance(points):
+    """{name: (forward, |lateral|, up)} medians over frames and sides; name without the side."""
+    origin, rotation = body_frames(points)
+    names = [f"{p}_{j}" for p in PAIRS for j in JOINTS] + [f"_{b}" for b in BODY]
+    result = {}
+    for name in names:
+        local = []
+        for side in "RL":
+            v = np.einsum("fij,fj->fi", rotation, points[side + name] - origin)
+            v[:, 1] = np.abs(v[:, 1])
+            local.append(v)
+        result[name.lstrip("_")] = np.nanmedian(np.concatenate(local), axis=0)
+    return result
+
+
+def main():
+    real, synth = (stance(read(path)) for path in sys.argv[1:3])
+    print(f"{'joint':<16} {'real fwd':>8} {'lat':>6} {'up':>6}   {'synth fwd':>9} {'lat':>6} {'up':>6}"
+          f"   {'diff fwd':>8} {'lat':>6} {'up':>6}")
+    for key in real:
+        r, s = real[key], synth[key]
+        d = s - r
+        print(f"{key:<16} {r[0]:8.2f} {r[1]:6.2f} {r[2]:6.2f}   {s[0]:9.2f} {s[1]:6.2f} "
+              f"{s[2]:6.2f}   {d[0]:8.2f} {d[1]:6.2f} {d[2]:6.2f}")
+
+
+if __name__ == "__main__":
+    main()
