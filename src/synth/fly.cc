@@ -98,7 +98,8 @@ FlyModel::FlyModel(std::uint64_t seed) {
   ball_.centre = Eigen::Vector3d(-0.15, 0.0, std::numeric_limits<double>::infinity());
   for (const auto& leg : LegJoints(StandingPose())) {
     const Eigen::Vector3d d = leg[4] - ball_.centre;
-    ball_.centre.z() = std::min(ball_.centre.z(), leg[4].z() - std::sqrt(r * r - d.x() * d.x() - d.y() * d.y()));
+    ball_.centre.z() =
+        std::min(ball_.centre.z(), leg[4].z() - std::sqrt(r * r - d.x() * d.x() - d.y() * d.y()));
   }
 }
 
