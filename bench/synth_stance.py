@@ -10,7 +10,8 @@ made from its six body-coxa points: origin at their mean, forward from the hind 
 coxae, lateral from the left to the right coxae (made orthogonal), up perpendicular to both
 (the side the tarsus tips are not on). Prints, per leg pair and joint (then the antennae and the abdomen's stripes), the median over frames
 and over the left and right sides of (forward, |lateral|, up), real against synthetic, in the
-units of the calibration, and the difference.
+units of the calibration, and the difference; then the mean and largest 3D distance over the
+legs' joints.
 """
 import csv
 import sys
@@ -66,11 +67,15 @@ def main():
     real, synth = (stance(read(path)) for path in sys.argv[1:3])
     print(f"{'joint':<16} {'real fwd':>8} {'lat':>6} {'up':>6}   {'synth fwd':>9} {'lat':>6} {'up':>6}"
           f"   {'diff fwd':>8} {'lat':>6} {'up':>6}")
+    legs = []
     for key in real:
         r, s = real[key], synth[key]
         d = s - r
+        if key[0] in PAIRS and key[1] == "_":
+            legs.append(np.linalg.norm(d))
         print(f"{key:<16} {r[0]:8.2f} {r[1]:6.2f} {r[2]:6.2f}   {s[0]:9.2f} {s[1]:6.2f} "
               f"{s[2]:6.2f}   {d[0]:8.2f} {d[1]:6.2f} {d[2]:6.2f}")
+    print(f"legs' joints: mean distance {np.mean(legs):.2f}, largest {np.max(legs):.2f}")
 
 
 if __name__ == "__main__":
