@@ -68,10 +68,10 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
 
 }  // namespace
 
-// The stance of the sample: its joints triangulated and put in the frame of its coxae, then the
-// planar leg that comes nearest (least squares; bench/synth_stance.py compares the result), with
-// the middle coxa pointing straight enough down to leave the thorax. The coxae point down, the
-// femora out and up, the tibiae steeply down, and the tarsi rest on the ball's shoulders.
+// The stance of the sample: the planar legs nearest to its triangulated joints, in least squares
+// (`bench/synth_stance.py --fit`), the middle coxa held pointing down enough to leave the thorax
+// and the front tarsus 10 degrees higher, so that all six tips meet the ball alike. The coxae
+// point down, the femora out and up, the tibiae steeply down, the tarsi on the ball's shoulders.
 FlyPose StandingPose() {
   FlyPose pose;
   const std::array<LegAngles, 3> pairs = {LegAngles{0.0, -100.0, 95.0, -49.0, 22.0},
