@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """How far the synthetic fly is from the real recording, in numbers.
 
-  bench/synth_realism.py SYNTH_EXPERIMENT [SAMPLE_DIR] [--figure PNG]
+  bench/synth_realism.py SYNTH_EXPERIMENT [SAMPLE_DIR]
 
 SYNTH_EXPERIMENT is a `df3d synth` output (images and truth, any behaviour; walking is the
 sample's). Two tables:
@@ -12,9 +12,6 @@ sample's). Two tables:
 - appearance: per camera, statistics of the grey levels of whole frames (frame 0 of each):
   mean, the share of bright pixels (> 0.25, the fly and the ball), the mean gradient magnitude
   (sharpness and texture) and the intersection of the two grey-level histograms (1: the same).
-
---figure writes the README's side-by-side picture: frame 0 of cameras 1, 5 and 3, the real
-sample on the left and the synthetic fly on the right, at half size.
 """
 import collections
 import csv
@@ -51,26 +48,9 @@ def appearance(image):
     return image.mean(), (image > 0.25).mean(), np.hypot(gx, gy).mean(), histogram / histogram.sum()
 
 
-def side_by_side(sample, synth, path, cameras=(1, 5, 3)):
-    rows = []
-    for camera in cameras:
-        pair = [Image.open(first_image(d / "images", camera)).convert("L") for d in (sample, synth)]
-        pair = [im.resize((im.width // 2, im.height // 2), Image.LANCZOS) for im in pair]
-        rows.append(np.hstack([np.asarray(im) for im in pair]))
-    Image.fromarray(np.vstack(rows)).save(path)
-
-
 def main():
-    args = sys.argv[1:]
-    figure = None
-    if "--figure" in args:
-        at = args.index("--figure")
-        figure = args[at + 1]
-        del args[at:at + 2]
-    synth = pathlib.Path(args[0])
-    sample = pathlib.Path(args[1] if len(args) > 1 else "../shared/data/deepfly3d-sample")
-    if figure:
-        side_by_side(sample, synth, figure)
+    synth = pathlib.Path(sys.argv[1])
+    sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
     real = median_positions(sample / "points2d.csv", visible_only=False)
     truth = median_positions(synth / "truth" / "points2d.csv", visible_only=True)
 
