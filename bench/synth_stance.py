@@ -9,10 +9,10 @@ Both files are points3d.csv (Anipose's layout): REAL_POINTS3D triangulated from 
 SYNTH_POINTS3D a `df3d synth` experiment's truth/points3d.csv. Each frame is put in a body frame
 made from its six body-coxa points: origin at their mean, forward from the hind to the front
 coxae, lateral from the left to the right coxae (made orthogonal), up perpendicular to both
-(the side the tarsus tips are not on). Prints, per leg pair and joint (then the antennae and the abdomen's stripes), the median over frames
-and over the left and right sides of (forward, |lateral|, up), real against synthetic, in the
-units of the calibration, and the difference; then the mean and largest 3D distance over the
-legs' joints.
+(the side the tarsus tips are not on). Prints, per leg pair and joint (then the antennae and the
+abdomen's stripes), the median over frames and over the left and right sides of (forward,
+|lateral|, up), real against synthetic, in the units of the calibration, and the difference; then
+the mean and largest 3D distance over the legs' joints.
 
 --fit prints the standing pose of src/synth/fly.cc that comes nearest to REAL_POINTS3D: per leg
 pair, the leg of FlyModel::LegJoints (a planar chain in a vertical plane, the average fly's
@@ -80,10 +80,11 @@ ATTACHMENTS = np.array([[0.51, 0.565, 0.06], [0.14, 0.59, -0.14], [-0.20, 0.51, 
 def planar_leg(pair, attachment, yaw, flex):
     """FlyModel::LegJoints for a right leg: yaw in degrees from lateral, flex the four angles."""
     out = np.array([np.sin(np.radians(yaw)), np.cos(np.radians(yaw)), 0.0])
+    up = np.array([0.0, 0.0, 1.0])
     joints, elevation = [attachment], 0.0
     for length, angle in zip(SEGMENTS[pair], flex):
         elevation += np.radians(angle)
-        joints.append(joints[-1] + length * (np.cos(elevation) * out + np.sin(elevation) * np.array([0.0, 0.0, 1.0])))
+        joints.append(joints[-1] + length * (np.cos(elevation) * out + np.sin(elevation) * up))
     return np.array(joints)
 
 
@@ -113,12 +114,14 @@ def fit(real, middle_coxa):
 
 
 def main():
+    if len(sys.argv) < 3:
+        sys.exit(__doc__.split("\n\n")[1])
     if sys.argv[1] == "--fit":
         fit(stance(read(sys.argv[2])), float(sys.argv[3]) if len(sys.argv) > 3 else -100.0)
         return
     real, synth = (stance(read(path)) for path in sys.argv[1:3])
-    print(f"{'joint':<16} {'real fwd':>8} {'lat':>6} {'up':>6}   {'synth fwd':>9} {'lat':>6} {'up':>6}"
-          f"   {'diff fwd':>8} {'lat':>6} {'up':>6}")
+    print(f"{'joint':<16} {'real fwd':>8} {'lat':>6} {'up':>6}   {'synth fwd':>9} {'lat':>6} "
+          f"{'up':>6}   {'diff fwd':>8} {'lat':>6} {'up':>6}")
     legs = []
     for key in real:
         r, s = real[key], synth[key]
