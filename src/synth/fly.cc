@@ -103,6 +103,25 @@ FlyModel::FlyModel(std::uint64_t seed) {
   }
 }
 
+FlyPose FlyModel::OnBall(FlyPose pose) const {
+  constexpr double kLowest = 0.01;       // clearance of a raised tip above the ball's surface
+  constexpr double kMostDegrees = 60.0;  // the most a tarsus is raised
+  const auto clearance = [&](const FlyPose& p, int leg) {
+    return (LegJoints(p)[leg][4] - ball_.centre).norm() - ball_.radius;
+  };
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    if (clearance(pose, leg) >= kLowest) continue;
+    double low = 0.0, high = kMostDegrees;  // bisection on the added flexion
+    for (int k = 0; k < 30; ++k) {
+      FlyPose raised = pose;
+      raised.legs[leg].tarsus += 0.5 * (low + high);
+      (clearance(raised, leg) >= kLowest ? high : low) = 0.5 * (low + high);
+    }
+    pose.legs[leg].tarsus += high;
+  }
+  return pose;
+}
+
 std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> FlyModel::LegJoints(const FlyPose& pose) const {
   std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> legs;
   for (int leg = 0; leg < kNumLegs; ++leg) {

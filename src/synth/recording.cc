@@ -32,8 +32,8 @@ std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, co
 Recording MakeRecording(const RigSetup& setup, Behaviour behaviour, int frames, std::uint64_t seed) {
   const Rig& rig = setup.rig;
   const FlyModel fly(seed);
-  const std::vector<FlyPose> poses =
-      GeneratePoses(PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
+  std::vector<FlyPose> poses = GeneratePoses(PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
+  for (FlyPose& pose : poses) pose = fly.OnBall(pose);
   Recording recording;
   recording.keypoints = WorldKeypoints(fly, AnimalFrame(rig), poses, setup.skeleton);
   recording.true_cameras = TrueCameras(rig, seed);

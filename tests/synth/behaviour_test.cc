@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "df3d/synth/fly.h"
@@ -93,6 +95,38 @@ TEST(Behaviour, ForwardWalkingIsATripodGaitAtEightToTwelveHertz) {
   }
   EXPECT_GT(same, 0.0);
   EXPECT_LT(opposite, 0.0);
+}
+
+TEST(Behaviour, WalkingTarsiStayOnTheBallAndLiftOffItInSwing) {
+  // In stance a tip slides over the ball's surface; in swing it rises clear of it. A tip in the
+  // ball would be hidden from the cameras that see it at a grazing angle: the swings and drifts
+  // reach up to 0.16 into it, and OnBall raises those tarsi, and only those, onto it.
+  const FlyModel fly(7);
+  const auto clearance = [&](const FlyPose& pose, int leg) {
+    return (fly.LegJoints(pose)[leg][4] - fly.ball().centre).norm() - fly.ball().radius;
+  };
+  for (const auto behaviour : {Behaviour::kForward, Behaviour::kBackward}) {
+    std::array<double, kNumLegs> lowest, highest;
+    lowest.fill(1e9);
+    highest.fill(-1e9);
+    int raised = 0;
+    for (const FlyPose& generated : GeneratePoses({Bout{0, 200, behaviour, 10.0, false}}, 100.0, 7)) {
+      const FlyPose pose = fly.OnBall(generated);
+      for (int leg = 0; leg < kNumLegs; ++leg) {
+        const bool clear = clearance(generated, leg) >= 0.01;
+        EXPECT_EQ(pose.legs[leg].tarsus == generated.legs[leg].tarsus, clear) << "leg " << leg;
+        raised += !clear;
+        lowest[leg] = std::min(lowest[leg], clearance(pose, leg));
+        highest[leg] = std::max(highest[leg], clearance(pose, leg));
+      }
+    }
+    EXPECT_GT(raised, 0) << "the behaviours alone reach into the ball";
+    for (int leg = 0; leg < kNumLegs; ++leg) {
+      EXPECT_GT(lowest[leg], 0.0) << "leg " << leg;
+      EXPECT_LT(lowest[leg], 0.1) << "leg " << leg << ": never touches the ball";
+      EXPECT_GT(highest[leg], 0.15) << "leg " << leg << ": never lifts";
+    }
+  }
 }
 
 TEST(Behaviour, BackwardWalkingReversesTheStance) {

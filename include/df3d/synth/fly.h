@@ -104,6 +104,10 @@ class FlyModel {
   // Where the legs' joints are: per leg, body_coxa .. tarsus_tip.
   std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> LegJoints(const FlyPose& pose) const;
   FlyGeometry Geometry(const FlyPose& pose) const;
+  // The pose with each tarsus that would reach into the ball raised onto its surface (the
+  // least extra tarsus flexion that does), as a real tarsus stays on the ball in stance. The
+  // behaviours' swings and drifts know nothing of the ball.
+  FlyPose OnBall(FlyPose pose) const;
 
   // The ball the fly stands on, as high as the standing tarsi let it be: they all rest on its
   // shoulders, within a few hundredths of a unit of each other, as the sample's do.
