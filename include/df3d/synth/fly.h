@@ -110,7 +110,7 @@ class FlyModel {
   FlyPose OnBall(FlyPose pose) const;
 
   // The ball the fly stands on, as high as the standing tarsi let it be: they all rest on its
-  // shoulders, within a few hundredths of a unit of each other, as the sample's do.
+  // shoulders, 0.06-0.15 units above its surface (the lowest 0.06), as the sample's do.
   const Ball& ball() const { return ball_; }
 
  private:
