@@ -106,43 +106,47 @@ FlyModel::FlyModel(std::uint64_t seed) {
 FlyPose FlyModel::OnBall(FlyPose pose) const {
   constexpr double kLowest = 0.01;       // clearance of a raised tip above the ball's surface
   constexpr double kMostDegrees = 60.0;  // the most a tarsus is raised
-  const auto clearance = [&](const FlyPose& p, int leg) {
-    return (LegJoints(p)[leg][4] - ball_.centre).norm() - ball_.radius;
+  const auto clearance = [&](int leg, const LegAngles& angles) {
+    return (LegChain(leg, angles)[4] - ball_.centre).norm() - ball_.radius;
   };
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    if (clearance(pose, leg) >= kLowest) continue;
+    LegAngles& angles = pose.legs[leg];
+    if (clearance(leg, angles) >= kLowest) continue;
     double low = 0.0, high = kMostDegrees;  // bisection on the added flexion
     for (int k = 0; k < 30; ++k) {
-      FlyPose raised = pose;
-      raised.legs[leg].tarsus += 0.5 * (low + high);
-      (clearance(raised, leg) >= kLowest ? high : low) = 0.5 * (low + high);
+      LegAngles raised = angles;
+      raised.tarsus += 0.5 * (low + high);
+      (clearance(leg, raised) >= kLowest ? high : low) = 0.5 * (low + high);
     }
-    pose.legs[leg].tarsus += high;
+    angles.tarsus += high;
   }
   return pose;
 }
 
+std::array<Eigen::Vector3d, 5> FlyModel::LegChain(int leg, const LegAngles& a) const {
+  const int pair = leg % 3;
+  const double side = leg < 3 ? 1.0 : -1.0;  // right: +y
+  Eigen::Vector3d attachment = dimensions_.attachments[pair];
+  attachment.y() *= side;
+  // Outward horizontal direction of the leg plane, turned towards the head by base + yaw.
+  const double yaw = (dimensions_.base_yaw[pair] + a.yaw) * kDegree;
+  const Eigen::Vector3d out(std::sin(yaw), side * std::cos(yaw), 0.0);
+  const Eigen::Vector3d up(0.0, 0.0, 1.0);
+  const std::array<double, 4> flex = {a.coxa, a.femur, a.tibia, a.tarsus};
+  std::array<Eigen::Vector3d, 5> joints;
+  joints[0] = attachment;
+  double elevation = 0.0;
+  for (int s = 0; s < 4; ++s) {
+    elevation += flex[s] * kDegree;
+    const Eigen::Vector3d direction = std::cos(elevation) * out + std::sin(elevation) * up;
+    joints[s + 1] = joints[s] + dimensions_.segments[pair][s] * direction;
+  }
+  return joints;
+}
+
 std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> FlyModel::LegJoints(const FlyPose& pose) const {
   std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> legs;
-  for (int leg = 0; leg < kNumLegs; ++leg) {
-    const int pair = leg % 3;
-    const double side = leg < 3 ? 1.0 : -1.0;  // right: +y
-    const LegAngles& a = pose.legs[leg];
-    Eigen::Vector3d attachment = dimensions_.attachments[pair];
-    attachment.y() *= side;
-    // Outward horizontal direction of the leg plane, turned towards the head by base + yaw.
-    const double yaw = (dimensions_.base_yaw[pair] + a.yaw) * kDegree;
-    const Eigen::Vector3d out(std::sin(yaw), side * std::cos(yaw), 0.0);
-    const Eigen::Vector3d up(0.0, 0.0, 1.0);
-    const std::array<double, 4> flex = {a.coxa, a.femur, a.tibia, a.tarsus};
-    legs[leg][0] = attachment;
-    double elevation = 0.0;
-    for (int s = 0; s < 4; ++s) {
-      elevation += flex[s] * kDegree;
-      const Eigen::Vector3d direction = std::cos(elevation) * out + std::sin(elevation) * up;
-      legs[leg][s + 1] = legs[leg][s] + dimensions_.segments[pair][s] * direction;
-    }
-  }
+  for (int leg = 0; leg < kNumLegs; ++leg) legs[leg] = LegChain(leg, pose.legs[leg]);
   return legs;
 }
 

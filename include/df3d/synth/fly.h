@@ -114,6 +114,9 @@ class FlyModel {
   const Ball& ball() const { return ball_; }
 
  private:
+  // One leg's joints, body_coxa .. tarsus_tip.
+  std::array<Eigen::Vector3d, 5> LegChain(int leg, const LegAngles& angles) const;
+
   FlyDimensions dimensions_;
   Ball ball_;
 };
