@@ -23,7 +23,7 @@ Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
 
 // Head and abdomen pivots, body frame.
 const Eigen::Vector3d kNeck(0.60, 0.0, 0.05);
-const Eigen::Vector3d kWaist(-0.35, 0.0, 0.0);
+const Eigen::Vector3d kWaist(-0.35, 0.0, -0.07);
 
 // Body parts that both the keypoints and the geometry need, in the body frame.
 Eigen::Matrix3d HeadRotation(const FlyPose& pose) {
@@ -36,12 +36,77 @@ Eigen::Vector3d OnHead(const FlyPose& pose, double scale, const Eigen::Vector3d&
   return kNeck * scale + HeadRotation(pose) * (p * scale);
 }
 
-Ellipsoid Abdomen(const FlyPose& pose, double scale) {
-  const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pose.abdomen_pitch);
-  const Eigen::Vector3d centre = kWaist * scale + turn * (Eigen::Vector3d(-0.45, 0.0, -0.04) * scale);
-  const Eigen::Matrix3d size = Eigen::Vector3d(1.02 * scale, 0.50 * scale, 0.48 * scale).asDiagonal();
-  const Eigen::Matrix3d axes = turn * Rotation(Eigen::Vector3d::UnitY(), 8.0) * size;
-  return {centre, axes, Part::kAbdomen, 0.60};
+// The abdomen's segments (tergites), front to back, in units of the body scale: the centre's
+// distance behind the waist along the abdomen's axis, and the half length, width and height.
+// Each overlaps the next a little, which notches the outline between them; the abdomen is widest
+// at its second and third segments and narrows towards its blunt tip, as the sample's does
+// (bench/synth_vs_real.png).
+struct AbdomenSegment {
+  double along, half_length, half_width, half_height;
+};
+constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 0.38},
+                                                             {0.29, 0.33, 0.45, 0.40},
+                                                             {0.48, 0.32, 0.44, 0.38},
+                                                             {0.67, 0.30, 0.40, 0.33},
+                                                             {0.86, 0.27, 0.33, 0.25},
+                                                             {1.00, 0.17, 0.24, 0.17}}};
+// The axis bends down this much from the waist to the tip (degrees); the pose's abdomen_pitch
+// is its direction half way.
+constexpr double kAbdomenBend = -32.0;
+// Where a stripe keypoint lies on its segment: the dark band near the segment's back edge (in
+// the segment's unit coordinates, +1 its front) and how far up the side (degrees).
+constexpr double kStripeAlong = -0.25;
+constexpr double kStripeElevation = 60.0;
+// The segments the three stripe keypoints lie on.
+constexpr std::array<int, 3> kStripeSegments = {0, 2, 4};
+
+// The abdomen's segments in the body frame: each an ellipsoid on the bent axis, turned with it,
+// so that changing abdomen_pitch turns the whole abdomen rigidly about the waist.
+std::vector<Ellipsoid> Abdomen(const FlyPose& pose, double scale) {
+  const auto pitch = [&](double along) {
+    return pose.abdomen_pitch + kAbdomenBend * (along - kAbdomenSegments.back().along / 2.0);
+  };
+  std::vector<Ellipsoid> segments;
+  Eigen::Vector3d point = kWaist * scale;  // on the axis, walked from the waist in small steps
+  double walked = 0.0;
+  constexpr double kStep = 0.01;
+  for (const AbdomenSegment& segment : kAbdomenSegments) {
+    for (; walked < segment.along; walked += kStep) {
+      const double theta = pitch(walked + 0.5 * kStep) * kDegree;
+      point += kStep * scale * Eigen::Vector3d(-std::cos(theta), 0.0, std::sin(theta));
+    }
+    const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pitch(segment.along));
+    const Eigen::Matrix3d size =
+        Eigen::Vector3d(segment.half_length, segment.half_width, segment.half_height).asDiagonal() * scale;
+    segments.push_back({point, turn * size, Part::kAbdomen, 0.60});
+  }
+  return segments;
+}
+
+// The distance from a point outside an ellipsoid to its surface (whose axes must be
+// orthogonal): the closest point is x_i = a_i^2 y_i / (t + a_i^2) in the ellipsoid's frame, with
+// t >= 0 the root of sum_i (a_i y_i / (t + a_i^2))^2 = 1, which is convex and decreasing in t, so
+// that Newton's method from t = 0 converges to it from below.
+double DistanceToEllipsoid(const Ellipsoid& e, const Eigen::Vector3d& point) {
+  const Eigen::Array3d semi = e.axes.colwise().norm().transpose().array();
+  const Eigen::Array3d y = (e.axes.colwise().normalized().transpose() * (point - e.centre)).array();
+  const Eigen::Array3d semi2 = semi * semi;
+  double t = 0.0;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Array3d q = semi * y / (t + semi2);
+    const double f = q.square().sum() - 1.0;
+    if (f < 1e-12) break;
+    t += f / (2.0 * (q.square() / (t + semi2)).sum());
+  }
+  return (semi2 * y / (t + semi2) - y).matrix().norm();
+}
+
+// How far the nearest surface point of the ellipsoids lies outside the ball.
+double BallClearance(const std::vector<Ellipsoid>& ellipsoids, const Ball& ball) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Ellipsoid& e : ellipsoids)
+    nearest = std::min(nearest, DistanceToEllipsoid(e, ball.centre) - ball.radius);
+  return nearest;
 }
 
 // The antenna's base and tip, head coordinates; y = +1 right, -1 left.
@@ -104,22 +169,28 @@ FlyModel::FlyModel(std::uint64_t seed) {
 }
 
 FlyPose FlyModel::OnBall(FlyPose pose) const {
-  constexpr double kLowest = 0.01;       // clearance of a raised tip above the ball's surface
-  constexpr double kMostDegrees = 60.0;  // the most a tarsus is raised
-  const auto clearance = [&](int leg, const LegAngles& angles) {
-    return (LegChain(leg, angles)[4] - ball_.centre).norm() - ball_.radius;
+  constexpr double kLowest = 0.01;  // clearance of a raised tip above the ball's surface
+  // Finds the least of `most` degrees added to `angle` that leaves clearance() >= kLowest.
+  const auto raise = [&](double& angle, double most, const auto& clearance) {
+    if (clearance(angle) >= kLowest) return;
+    double low = 0.0, high = most;  // bisection on the added angle
+    for (int k = 0; k < 30; ++k)
+      (clearance(angle + 0.5 * (low + high)) >= kLowest ? high : low) = 0.5 * (low + high);
+    angle += high;
   };
   for (int leg = 0; leg < kNumLegs; ++leg) {
-    LegAngles& angles = pose.legs[leg];
-    if (clearance(leg, angles) >= kLowest) continue;
-    double low = 0.0, high = kMostDegrees;  // bisection on the added flexion
-    for (int k = 0; k < 30; ++k) {
-      LegAngles raised = angles;
-      raised.tarsus += 0.5 * (low + high);
-      (clearance(leg, raised) >= kLowest ? high : low) = 0.5 * (low + high);
-    }
-    angles.tarsus += high;
+    raise(pose.legs[leg].tarsus, 60.0, [&](double tarsus) {
+      LegAngles angles = pose.legs[leg];
+      angles.tarsus = tarsus;
+      return (LegChain(leg, angles)[4] - ball_.centre).norm() - ball_.radius;
+    });
   }
+  // The abdomen's tip, drooping onto the ball, rests on it.
+  raise(pose.abdomen_pitch, 20.0, [&](double pitch) {
+    FlyPose raised = pose;
+    raised.abdomen_pitch = pitch;
+    return BallClearance(Abdomen(raised, dimensions_.scale), ball_);
+  });
   return pose;
 }
 
@@ -154,7 +225,7 @@ std::vector<std::pair<std::string, Eigen::Vector3d>> FlyModel::Keypoints(const F
   std::vector<std::pair<std::string, Eigen::Vector3d>> points;
   const auto legs = LegJoints(pose);
   const double s = dimensions_.scale;
-  const Ellipsoid abdomen = Abdomen(pose, s);
+  const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   for (int side = 0; side < 2; ++side) {
     const double y = side == 0 ? 1.0 : -1.0;
     const std::string prefix = side == 0 ? "R" : "L";
@@ -165,12 +236,13 @@ std::vector<std::pair<std::string, Eigen::Vector3d>> FlyModel::Keypoints(const F
       }
     }
     points.emplace_back(prefix + "_antenna", OnHead(pose, s, AntennaTip(y)));
-    // Stripes: on the abdomen's surface, 35 degrees above its side, from front to back.
-    for (int k = 1; k <= 3; ++k) {
-      const double u = 0.75 - 0.5 * k;
-      const double ring = std::sqrt(1.0 - u * u);
-      const Eigen::Vector3d unit(u, y * ring * std::cos(35.0 * kDegree), ring * std::sin(35.0 * kDegree));
-      points.emplace_back(prefix + "_stripe_" + std::to_string(k), abdomen.centre + abdomen.axes * unit);
+    // Stripes: on the dark bands of three segments, up the side of the abdomen.
+    for (int k = 0; k < 3; ++k) {
+      const Ellipsoid& segment = abdomen[kStripeSegments[k]];
+      const double ring = std::sqrt(1.0 - kStripeAlong * kStripeAlong);
+      const Eigen::Vector3d unit(kStripeAlong, y * ring * std::cos(kStripeElevation * kDegree),
+                                 ring * std::sin(kStripeElevation * kDegree));
+      points.emplace_back(prefix + "_stripe_" + std::to_string(k + 1), segment.centre + segment.axes * unit);
     }
   }
   return points;
@@ -194,21 +266,25 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
         {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.48});
     g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.60});
   }
-  const Ellipsoid abdomen = Abdomen(pose, s);
-  g.ellipsoids.push_back(abdomen);
-  // The wings, folded over the back of the abdomen side by side, a little longer than it.
+  const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
+  g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
+  // The wings, folded flat over the abdomen's back side by side, as long as the abdomen, turned
+  // with its third segment.
+  const Ellipsoid& third = abdomen[2];
   for (const double y : {1.0, -1.0}) {
-    const Eigen::Vector3d centre = abdomen.centre + abdomen.axes * Eigen::Vector3d(0.05, 0.24 * y, 0.78);
+    const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(-0.3, 0.30 * y, 0.92);
     g.wings.push_back(
-        {centre, abdomen.axes * Eigen::Vector3d(1.08, 0.44, 0.10).asDiagonal(), Part::kWing, 0.62});
+        {centre, third.axes * Eigen::Vector3d(1.6, 0.48, 0.10).asDiagonal(), Part::kWing, 0.62});
   }
   AddBristles(thorax, 40, 0.16 * s, &g.bristles);
   AddBristles(head_shape, 16, 0.10 * s, &g.bristles);
-  AddBristles(abdomen, 48, 0.06 * s, &g.bristles);
+  for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, &g.bristles);
   const auto legs = LegJoints(pose);
   for (const auto& leg : legs) {
     for (int seg = 0; seg < 4; ++seg) {
-      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.62 : 0.54});
+      // The coxae, thick and pale against the thorax, let more of it show through.
+      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.60 : 0.54,
+                            seg == 0 ? 0.7 : 1.0});
     }
   }
   return g;

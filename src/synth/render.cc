@@ -13,6 +13,11 @@ namespace df3d::synth {
 namespace {
 
 constexpr float kBackground = 0.0f;  // the recordings' background is black
+// How far a body surface must face the camera to hide what is behind it (|cos| of the angle
+// between its normal and the ray); nearer its outline it is translucent.
+constexpr double kSoftOutline = 0.35;
+// A leg's opacity at its outline, relative to its core.
+constexpr double kLegRimOpacity = 0.3;
 
 // Smooth value noise in [0, 1] on a lattice of unit spacing, from a hash of lattice points.
 double Hash(int x, int y, int z) {
@@ -52,6 +57,7 @@ struct CamCapsule {
   Eigen::Vector3d a, b;
   double radius;
   double albedo;
+  double opacity;
 };
 
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (`inline` here and below: called per pixel
@@ -174,7 +180,7 @@ CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, con
 }
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
-  return {camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.albedo};
+  return {camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.albedo, c.opacity};
 }
 
 cv::Rect EllipsoidFootprint(const Camera& camera, const Ellipsoid& e, const CamEllipsoid& ce) {
@@ -199,16 +205,18 @@ void ForEachPixel(const Silhouette& silhouette, const cv::Rect& box, F&& f) {
 double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& up_cam,
                       const CamEllipsoid& ce, const Eigen::Vector3d& up_local, const Eigen::Vector3d& d,
                       double t, const Eigen::Vector3d& unit) {
-  const Eigen::Vector3d normal = (ce.inverse.transpose() * unit).normalized();
+  // An abdominal segment is shaded as part of the whole abdomen, a smooth tube: its normal mostly
+  // across its axis, so that the segments do not show as separate rings.
+  const Eigen::Vector3d shading_unit =
+      ce.part == Part::kAbdomen ? Eigen::Vector3d(0.3 * unit.x(), unit.y(), unit.z()) : unit;
+  const Eigen::Vector3d normal = (ce.inverse.transpose() * shading_unit).normalized();
   double albedo = ce.albedo;
   if (ce.part == Part::kAbdomen) {
-    // Dark tergite bands across the back and sides, soft-edged, fading towards the belly; one
-    // every eighth of the length, so that the stripe keypoints (at 3/8, 5/8 and 7/8) lie on bands.
-    const double along = 0.5 * (1.0 - unit.x());  // 0 at the front, 1 at the tip
-    const double phase = along * 8.0 - std::round(along * 8.0);
-    const double core = std::clamp(1.0 - std::abs(phase) / 0.24, 0.0, 1.0);
+    // A segment: a dark tergite band near its back edge (unit x = +1 is its front), soft-edged,
+    // across the back and the sides, fading towards the belly; the stripe keypoints lie on it.
+    const double core = std::clamp(1.0 - std::abs(unit.x() + 0.3) / 0.2, 0.0, 1.0);
     const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
-    if (along > 0.18) albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
+    albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
   }
   const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
   double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
@@ -245,17 +253,19 @@ void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellip
   });
 }
 
-// Draws the fly over what is there: the nearest surface of each pixel (`surface`: the primitive's
-// index, ellipsoids then capsules, -1 for none; `ray_length`: where it is an ellipsoid, the ray's
-// t there), then the body's shading where the body is nearest, so that its costly texture is
-// computed once per pixel.
-void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, cv::Mat& shade,
-             cv::Mat& depth, cv::Mat& surface, cv::Mat& ray_length) {
+// Draws the fly over what is there: the nearest of the body's ellipsoids at each pixel (in `b`:
+// `surface`, the primitive's index, ellipsoids then capsules, -1 for none; `ray_length`, the
+// ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
+// texture is computed once per pixel, then the legs over it, then the hair and the wings.
+void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, RenderBuffers& b) {
+  cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface, &ray_length = b.ray_length;
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
   surface.create(depth.rows, depth.cols, CV_16SC1);
   surface.setTo(-1);
   ray_length.create(depth.rows, depth.cols, CV_64FC1);  // t of the nearest ellipsoid, where one is
+  b.layers.create(depth.rows, depth.cols, CV_8UC1);
+  b.layers.setTo(0);
   const auto nearer = [&](int x, int y, double z, int index) {
     float& d = depth.at<float>(y, x);
     if (!(z < d)) return false;
@@ -287,23 +297,15 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
       const Eigen::Vector3d d = Ray(camera, x, y);
       Eigen::Vector3d unit;
       const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
-      if (t > 0.0 && nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
+      if (t <= 0.0) return;
+      ++b.layers.at<std::uint8_t>(y, x);
+      if (nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
     });
   }
-  // Legs are translucent: nearly flat shading, softly darker at the rims; cheap enough to shade
-  // every pixel nearer than what is there.
-  for (std::size_t k = 0; k < capsules.size(); ++k) {
-    const int index = first_capsule + static_cast<int>(k);
-    ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
-      const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
-      Eigen::Vector3d normal;
-      const double t = IntersectCapsule(capsules[k], unit_d, &normal);
-      if (t <= 0.0 || !nearer(x, y, t * unit_d.z(), index)) return;
-      const double facing = std::abs(normal.dot(unit_d));
-      shade.at<float>(y, x) = static_cast<float>(capsules[k].albedo * (0.72 + 0.28 * facing));
-    });
-  }
-
+  // The body, where it is nearest: shaded and textured once per pixel. Its outline against the
+  // background is soft: where the surface turns away from the camera it lets what is behind show
+  // through, as the translucent cuticle and its hair do. (Where another of the body's parts is
+  // behind, which is not shaded, the outline is sharp.)
   for (int k = 0; k < first_capsule; ++k) {
     const Eigen::Vector3d up_local = (ellipsoids[k].inverse * up_cam).normalized();
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
@@ -312,8 +314,32 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
       const double t = ray_length.at<double>(y, x);
       const Eigen::Vector3d unit =
           t * (ellipsoids[k].inverse * d) - ellipsoids[k].unit_centre;  // as intersected
-      shade.at<float>(y, x) =
-          static_cast<float>(ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit));
+      const Eigen::Vector3d normal = (ellipsoids[k].inverse.transpose() * unit).normalized();
+      const double opacity = b.layers.at<std::uint8_t>(y, x) > 1
+                                 ? 1.0
+                                 : std::min(1.0, std::abs(normal.dot(d.normalized())) / kSoftOutline);
+      float& s = shade.at<float>(y, x);
+      s = static_cast<float>(
+          opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit) +
+          (1.0 - opacity) * s);
+    });
+  }
+  // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
+  // that a leg over the body shows as a faint outline and one over the background as a soft
+  // bright line. Nearly flat shading, cheap enough to compute at every pixel nearer than what is
+  // there.
+  for (std::size_t k = 0; k < capsules.size(); ++k) {
+    const int index = first_capsule + static_cast<int>(k);
+    ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+      const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
+      Eigen::Vector3d normal;
+      const double t = IntersectCapsule(capsules[k], unit_d, &normal);
+      if (t <= 0.0 || !nearer(x, y, t * unit_d.z(), index)) return;
+      const double facing = std::abs(normal.dot(unit_d));
+      const double opacity =
+          capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
+      float& s = shade.at<float>(y, x);
+      s = static_cast<float>(opacity * capsules[k].albedo * (0.62 + 0.38 * facing) + (1.0 - opacity) * s);
     });
   }
   for (const Capsule& bristle : fly.bristles) {
@@ -343,7 +369,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   RenderBuffers& b = *buffers;
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
-  DrawFly(camera_, fly, up_, b.shade, b.depth, b.surface, b.ray_length);
+  DrawFly(camera_, fly, up_, b);
   if (options_.blur_sigma_px > 0.0) {
     cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
   } else {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -63,6 +64,74 @@ TEST(FlyModel, SeedsGiveDifferentFliesAndTheSameSeedTheSameFly) {
   EXPECT_EQ(FlyModel(5).dimensions().segments, FlyModel(5).dimensions().segments);
   EXPECT_NE(FlyModel(5).dimensions().segments, FlyModel(6).dimensions().segments);
   EXPECT_EQ(FlyModel(5).Keypoints(StandingPose()).size(), 38u);
+}
+
+// How far the nearest of `part`'s surface points, 7.5 degrees apart, lies outside the ball
+// (negative: inside).
+double BallClearance(const FlyModel& fly, const FlyPose& pose, Part part) {
+  double nearest = 1e9;
+  for (const Ellipsoid& e : fly.Geometry(pose).ellipsoids) {
+    if (e.part != part) continue;
+    for (int i = 0; i <= 24; ++i) {
+      for (int k = 0; k < 48; ++k) {
+        const double polar = M_PI * i / 24, azimuth = 2.0 * M_PI * k / 48;
+        const Eigen::Vector3d unit(std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth),
+                                   std::cos(polar));
+        nearest =
+            std::min(nearest, (e.centre + e.axes * unit - fly.ball().centre).norm() - fly.ball().radius);
+      }
+    }
+  }
+  return nearest;
+}
+
+TEST(FlyModel, TheAbdomenIsSegmentedNarrowsToItsTipAndClearsTheBall) {
+  const FlyModel fly(3);
+  std::vector<Ellipsoid> segments;
+  for (const Ellipsoid& e : fly.Geometry(StandingPose()).ellipsoids) {
+    if (e.part == Part::kAbdomen) segments.push_back(e);
+  }
+  ASSERT_GE(segments.size(), 5u);
+  // Front to back, each segment behind and below the one before; the last, at the tip, much
+  // narrower than the widest.
+  double widest = 0.0;
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    widest = std::max(widest, segments[k].axes.col(1).norm());
+    if (k == 0) continue;
+    EXPECT_LT(segments[k].centre.x(), segments[k - 1].centre.x()) << "segment " << k;
+    EXPECT_LT(segments[k].centre.z(), segments[k - 1].centre.z()) << "segment " << k;
+  }
+  EXPECT_LT(segments.back().axes.col(1).norm(), 0.6 * widest);
+  // Each stripe keypoint lies on a segment's surface, from front to back and downwards.
+  std::vector<Eigen::Vector3d> stripes;
+  for (const auto& [name, p] : fly.Keypoints(StandingPose())) {
+    if (name.rfind("R_stripe_", 0) != 0) continue;
+    stripes.push_back(p);
+    double nearest = 1e9;
+    for (const Ellipsoid& e : segments)
+      nearest = std::min(nearest, std::abs((e.axes.inverse() * (p - e.centre)).norm() - 1.0));
+    EXPECT_LT(nearest, 1e-9) << name;
+  }
+  ASSERT_EQ(stripes.size(), 3u);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_LT(stripes[k].x(), stripes[k - 1].x() - 0.3);
+    EXPECT_LT(stripes[k].z(), stripes[k - 1].z());
+  }
+  // Standing, the tapered tip is clear of the ball. Where the slow drift lowers it into the
+  // ball, OnBall raises it onto the surface, and leaves it alone elsewhere.
+  EXPECT_GT(BallClearance(fly, StandingPose(), Part::kAbdomen), 0.05);
+  const FlyModel drooping(21);  // a fly whose trial drifts the tip up to 0.06 into the ball
+  int raised = 0;
+  for (const FlyPose& generated : GeneratePoses(PlanTrial("MDN", -1, 100.0, 21), 100.0, 21)) {
+    const FlyPose pose = drooping.OnBall(generated);
+    const double clearance = BallClearance(drooping, generated, Part::kAbdomen);
+    raised += clearance < 0.0;
+    if (clearance > 0.02) {  // clear, with room for the two samplings of the surface to differ
+      EXPECT_EQ(pose.abdomen_pitch, generated.abdomen_pitch);
+    }
+    EXPECT_GT(BallClearance(drooping, pose, Part::kAbdomen), 0.0);
+  }
+  EXPECT_GT(raised, 0) << "the drift alone lowers the tip into the ball";
 }
 
 // Dominant frequency of a signal (Hz) by counting upward mean crossings.

@@ -31,7 +31,7 @@ struct FlyPose {
   double head_yaw = 0.0;    // degrees, towards the left side (-y) positive
   // Degrees, tip up positive. A tethered fly's abdomen hangs down behind the thorax: -25 puts
   // the stripes where DeepFly3D's detections place them in the sample (bench/synth_realism.py).
-  double abdomen_pitch = -25.0;
+  double abdomen_pitch = -35.0;
 };
 
 // A fly standing on the ball.
@@ -52,6 +52,7 @@ struct Capsule {
   double radius;
   Part part;
   double albedo;
+  double opacity = 1.0;  // at its core; 1 hides what is behind (a leg is translucent at its rims)
 };
 
 struct FlyGeometry {
@@ -105,7 +106,8 @@ class FlyModel {
   std::array<std::array<Eigen::Vector3d, 5>, kNumLegs> LegJoints(const FlyPose& pose) const;
   FlyGeometry Geometry(const FlyPose& pose) const;
   // The pose with each tarsus that would reach into the ball raised onto its surface (the
-  // least extra tarsus flexion that does), as a real tarsus stays on the ball in stance. The
+  // least extra tarsus flexion that does), as a real tarsus stays on the ball in stance, and
+  // the abdomen likewise (the least extra pitch) where its tip would droop into it. The
   // behaviours' swings and drifts know nothing of the ball.
   FlyPose OnBall(FlyPose pose) const;
 

@@ -29,6 +29,7 @@ struct View {
 // Images a render works in, kept between renders so that their memory is reused.
 struct RenderBuffers {
   cv::Mat shade, depth, surface, ray_length, blurred, noise, image;
+  cv::Mat layers;  // how many of the body's ellipsoids each pixel's ray meets
 };
 
 // Renders the views of one camera: the background (holder, ball), which does not move, is drawn
