@@ -19,12 +19,10 @@ constexpr double kSoftOutline = 0.35;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
 
-// Smooth value noise in [0, 1] on a lattice of unit spacing, from a hash of lattice points.
-double Hash(int x, int y, int z) {
-  std::uint32_t h = static_cast<std::uint32_t>(x) * 374761393u + static_cast<std::uint32_t>(y) * 668265263u +
-                    static_cast<std::uint32_t>(z) * 2147483647u;
+// The lattice point's 24-bit hash (as a double), from its coordinates' hashes summed.
+inline double Hash(std::uint32_t h) {
   h = (h ^ (h >> 13)) * 1274126177u;
-  return ((h ^ (h >> 16)) & 0xffffff) / static_cast<double>(0xffffff);
+  return static_cast<double>((h ^ (h >> 16)) & 0xffffff);
 }
 
 // std::floor for values well inside int's range, without a library call.
@@ -33,15 +31,21 @@ inline int FloorToInt(double v) {
   return v < i ? i - 1 : i;
 }
 
+// Smooth value noise in [0, 1] on a lattice of unit spacing, from a hash of lattice points:
+// the hashes interpolated with smoothstep weights, then scaled once (it is a tenth of a render).
 double ValueNoise(const Eigen::Vector3d& p) {
   const int x = FloorToInt(p.x()), y = FloorToInt(p.y()), z = FloorToInt(p.z());
-  const Eigen::Vector3d t = p - Eigen::Vector3d(x, y, z);
-  const auto lerp = [](double a, double b, double w) { return a + (b - a) * w * w * (3.0 - 2.0 * w); };
-  const double x00 = lerp(Hash(x, y, z), Hash(x + 1, y, z), t.x());
-  const double x10 = lerp(Hash(x, y + 1, z), Hash(x + 1, y + 1, z), t.x());
-  const double x01 = lerp(Hash(x, y, z + 1), Hash(x + 1, y, z + 1), t.x());
-  const double x11 = lerp(Hash(x, y + 1, z + 1), Hash(x + 1, y + 1, z + 1), t.x());
-  return lerp(lerp(x00, x10, t.y()), lerp(x01, x11, t.y()), t.z());
+  const auto smooth = [](double w) { return w * w * (3.0 - 2.0 * w); };
+  const double u = smooth(p.x() - x), v = smooth(p.y() - y), w = smooth(p.z() - z);
+  const std::uint32_t hx0 = static_cast<std::uint32_t>(x) * 374761393u, hx1 = hx0 + 374761393u;
+  const std::uint32_t hy0 = static_cast<std::uint32_t>(y) * 668265263u, hy1 = hy0 + 668265263u;
+  const std::uint32_t hz0 = static_cast<std::uint32_t>(z) * 2147483647u, hz1 = hz0 + 2147483647u;
+  const auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
+  const double x00 = lerp(Hash(hx0 + hy0 + hz0), Hash(hx1 + hy0 + hz0), u);
+  const double x10 = lerp(Hash(hx0 + hy1 + hz0), Hash(hx1 + hy1 + hz0), u);
+  const double x01 = lerp(Hash(hx0 + hy0 + hz1), Hash(hx1 + hy0 + hz1), u);
+  const double x11 = lerp(Hash(hx0 + hy1 + hz1), Hash(hx1 + hy1 + hz1), u);
+  return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w) * (1.0 / 0xffffff);
 }
 
 // Primitives in camera coordinates, with what shading needs.
@@ -167,11 +171,22 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
   }
 }
 
-// The ray through pixel (x, y), with z = 1 (synthetic cameras have no distortion).
-inline Eigen::Vector3d Ray(const Camera& camera, int x, int y) {
-  return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
-                         (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
-}
+// The rays through a camera's pixels, with z = 1 (synthetic cameras have no distortion); the
+// focal lengths inverted once, as a division per pixel is a tenth of the time a pixel takes.
+class PixelRays {
+ public:
+  explicit PixelRays(const Camera& camera)
+      : cx_(camera.intrinsics[2]),
+        cy_(camera.intrinsics[3]),
+        inverse_fx_(1.0 / camera.intrinsics[0]),
+        inverse_fy_(1.0 / camera.intrinsics[1]) {}
+  Eigen::Vector3d operator()(int x, int y) const {
+    return Eigen::Vector3d((x - cx_) * inverse_fx_, (y - cy_) * inverse_fy_, 1.0);
+  }
+
+ private:
+  double cx_, cy_, inverse_fx_, inverse_fy_;
+};
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
   const Eigen::Vector3d centre = camera.WorldToCamera(e.centre);
@@ -200,16 +215,26 @@ void ForEachPixel(const Silhouette& silhouette, const cv::Rect& box, F&& f) {
   }
 }
 
-// The grey level of an ellipsoid's surface point t d (unit: the point in the unit sphere's
-// coordinates; up_local: `up` there, normalised): shading, the abdomen's bands, hair and bristles.
+// Where a pixel's ray meets an ellipsoid: the ray d (z = 1), its unit direction towards the
+// camera, the ray's t there, the point in the unit sphere's coordinates and the surface normal.
+struct EllipsoidHit {
+  Eigen::Vector3d d, view;
+  double t;
+  Eigen::Vector3d unit, normal;
+};
+
+// The grey level of an ellipsoid's surface point (up_local: `up` in the unit sphere's
+// coordinates, normalised): shading, the abdomen's bands, hair and bristles.
 double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& up_cam,
-                      const CamEllipsoid& ce, const Eigen::Vector3d& up_local, const Eigen::Vector3d& d,
-                      double t, const Eigen::Vector3d& unit) {
+                      const CamEllipsoid& ce, const Eigen::Vector3d& up_local, const EllipsoidHit& hit) {
+  const Eigen::Vector3d& unit = hit.unit;
   // An abdominal segment is shaded as part of the whole abdomen, a smooth tube: its normal mostly
   // across its axis, so that the segments do not show as separate rings.
-  const Eigen::Vector3d shading_unit =
-      ce.part == Part::kAbdomen ? Eigen::Vector3d(0.3 * unit.x(), unit.y(), unit.z()) : unit;
-  const Eigen::Vector3d normal = (ce.inverse.transpose() * shading_unit).normalized();
+  const Eigen::Vector3d normal =
+      ce.part == Part::kAbdomen
+          ? Eigen::Vector3d(
+                (ce.inverse.transpose() * Eigen::Vector3d(0.3 * unit.x(), unit.y(), unit.z())).normalized())
+          : hit.normal;
   double albedo = ce.albedo;
   if (ce.part == Part::kAbdomen) {
     // A segment: a dark tergite band near its back edge (unit x = +1 is its front), soft-edged,
@@ -218,7 +243,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
     albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
   }
-  const Eigen::Vector3d world = rotation.transpose() * (t * d - camera.translation);
+  const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
   if (ce.part == Part::kThorax || ce.part == Part::kHead) {
     // Bristles seen end-on: short dark marks where a fine noise peaks.
@@ -226,7 +251,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
         ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
     if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
   }
-  return Shade(albedo, normal, -d.normalized(), up_cam) * hair;
+  return Shade(albedo, normal, hit.view, up_cam) * hair;
 }
 
 // Blends a wing over what lies behind it: a faint, even membrane with a few dark veins along it
@@ -237,8 +262,9 @@ void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellip
   const CamEllipsoid wing = InCamera(camera, rotation, sheet);
   const cv::Rect box = EllipsoidFootprint(camera, sheet, wing);
   const EllipsoidSilhouette silhouette(camera, wing.centre, wing.inverse);
+  const PixelRays ray(camera);
   ForEachPixel(silhouette, box, [&](int x, int y) {
-    const Eigen::Vector3d d = Ray(camera, x, y);
+    const Eigen::Vector3d d = ray(x, y);
     Eigen::Vector3d unit;
     const double t = IntersectEllipsoid(wing, d, &unit);
     if (t <= 0.0 || t * d.z() >= depth.at<float>(y, x)) return;
@@ -259,6 +285,7 @@ void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellip
 // texture is computed once per pixel, then the legs over it, then the hair and the wings.
 void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, RenderBuffers& b) {
   cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface, &ray_length = b.ray_length;
+  const PixelRays ray(camera);
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
   surface.create(depth.rows, depth.cols, CV_16SC1);
@@ -294,7 +321,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
 
   for (int k = 0; k < first_capsule; ++k) {
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
-      const Eigen::Vector3d d = Ray(camera, x, y);
+      const Eigen::Vector3d d = ray(x, y);
       Eigen::Vector3d unit;
       const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
       if (t <= 0.0) return;
@@ -310,18 +337,19 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
     const Eigen::Vector3d up_local = (ellipsoids[k].inverse * up_cam).normalized();
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
       if (surface.at<std::int16_t>(y, x) != k) return;
-      const Eigen::Vector3d d = Ray(camera, x, y);
-      const double t = ray_length.at<double>(y, x);
-      const Eigen::Vector3d unit =
-          t * (ellipsoids[k].inverse * d) - ellipsoids[k].unit_centre;  // as intersected
-      const Eigen::Vector3d normal = (ellipsoids[k].inverse.transpose() * unit).normalized();
+      EllipsoidHit hit;
+      hit.d = ray(x, y);
+      hit.view = -hit.d.normalized();
+      hit.t = ray_length.at<double>(y, x);
+      hit.unit = hit.t * (ellipsoids[k].inverse * hit.d) - ellipsoids[k].unit_centre;  // as intersected
+      hit.normal = (ellipsoids[k].inverse.transpose() * hit.unit).normalized();
       const double opacity = b.layers.at<std::uint8_t>(y, x) > 1
                                  ? 1.0
-                                 : std::min(1.0, std::abs(normal.dot(d.normalized())) / kSoftOutline);
+                                 : std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
       float& s = shade.at<float>(y, x);
-      s = static_cast<float>(
-          opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, d, t, unit) +
-          (1.0 - opacity) * s);
+      s = static_cast<float>(opacity *
+                                 ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, hit) +
+                             (1.0 - opacity) * s);
     });
   }
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
@@ -331,7 +359,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
   for (std::size_t k = 0; k < capsules.size(); ++k) {
     const int index = first_capsule + static_cast<int>(k);
     ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
-      const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
+      const Eigen::Vector3d unit_d = ray(x, y).normalized();
       Eigen::Vector3d normal;
       const double t = IntersectCapsule(capsules[k], unit_d, &normal);
       if (t <= 0.0 || !nearer(x, y, t * unit_d.z(), index)) return;
@@ -346,7 +374,7 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
     const CamCapsule hair = InCamera(camera, bristle);
     ForEachPixel(CapsuleSilhouette(camera, hair.a, hair.b, hair.radius), CapsuleFootprint(camera, hair),
                  [&](int x, int y) {
-                   const Eigen::Vector3d unit_d = Ray(camera, x, y).normalized();
+                   const Eigen::Vector3d unit_d = ray(x, y).normalized();
                    Eigen::Vector3d normal;
                    const double t = IntersectCapsule(hair, unit_d, &normal);
                    if (t > 0.0 && t * unit_d.z() < depth.at<float>(y, x)) shade.at<float>(y, x) = hair.albedo;
@@ -389,13 +417,14 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
   depth.reserve(pixels.size());
   for (const cv::Point& p : pixels) depth.push_back(background_depth_.at<float>(p.y, p.x));
   // As DrawFly, at the given pixels only: the nearest surface whose footprint holds the pixel.
+  const PixelRays ray(camera_);
   const Eigen::Matrix3d rotation = camera_.RotationMatrix();
   for (const Ellipsoid& e : fly.ellipsoids) {
     const CamEllipsoid ce = InCamera(camera_, rotation, e);
     const cv::Rect box = EllipsoidFootprint(camera_, e, ce);
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
-      const Eigen::Vector3d d = Ray(camera_, pixels[k].x, pixels[k].y);
+      const Eigen::Vector3d d = ray(pixels[k].x, pixels[k].y);
       Eigen::Vector3d unit;
       const double t = IntersectEllipsoid(ce, d, &unit);
       if (t > 0.0 && t * d.z() < depth[k]) depth[k] = static_cast<float>(t * d.z());
@@ -406,7 +435,7 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
     const cv::Rect box = CapsuleFootprint(camera_, cc);
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
-      const Eigen::Vector3d unit_d = Ray(camera_, pixels[k].x, pixels[k].y).normalized();
+      const Eigen::Vector3d unit_d = ray(pixels[k].x, pixels[k].y).normalized();
       Eigen::Vector3d normal;
       const double t = IntersectCapsule(cc, unit_d, &normal);
       if (t > 0.0 && t * unit_d.z() < depth[k]) depth[k] = static_cast<float>(t * unit_d.z());
