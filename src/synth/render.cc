@@ -148,24 +148,40 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
     }
   };
 
-  // The ball: a sphere with a speckled foam texture.
+  // The ball: foam, a sphere whose radius the foam's grain roughens by up to kGrain, which
+  // makes its outline ragged; speckled, with sparse bright flecks and dark pits. (Its grain is a
+  // function of the surface point under the ray's closest approach, in world coordinates, so
+  // that the cameras see the same ball.)
   {
+    constexpr double kGrain = 0.04;  // units of the calibration
     const Eigen::Vector3d centre = to_camera(scene.ball_centre);
     const double r = scene.ball_radius;
-    const cv::Rect box = Footprint(camera, centre, r) & cv::Rect(0, 0, width, height);
+    const cv::Rect box = Footprint(camera, centre, r + kGrain) & cv::Rect(0, 0, width, height);
+    const auto to_world = [&](const Eigen::Vector3d& p) {
+      return rotation.transpose() * (p - camera.translation);
+    };
     for (int y = box.y; y < box.y + box.height; ++y) {
       for (int x = box.x; x < box.x + box.width; ++x) {
         const Eigen::Vector3d d = ray(x, y);
-        const double a = d.squaredNorm(), b = -2.0 * d.dot(centre), c = centre.squaredNorm() - r * r;
-        const double disc = b * b - 4.0 * a * c;
-        if (disc < 0.0) continue;
-        const double t = (-b - std::sqrt(disc)) / (2.0 * a);
-        const Eigen::Vector3d p = t * d;
-        const Eigen::Vector3d n = (p - centre) / r;
-        const Eigen::Vector3d world = rotation.transpose() * (p - camera.translation);
-        const double speckle = 0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012);
+        const Eigen::Vector3d closest = (d.dot(centre) / d.squaredNorm()) * d;
+        const Eigen::Vector3d off_axis = closest - centre;
+        const double miss = off_axis.norm();
+        if (miss > r + kGrain) continue;
+        const Eigen::Vector3d under = centre + off_axis * (r / std::max(miss, 1e-9));
+        const Eigen::Vector3d grain = to_world(under);
+        const double radius =
+            r + kGrain * (1.2 * ValueNoise(grain / 0.07) + 0.8 * ValueNoise(grain / 0.023) - 1.0);
+        if (miss > radius) continue;
+        const Eigen::Vector3d p = closest - std::sqrt(radius * radius - miss * miss) * d.normalized();
+        const Eigen::Vector3d n = (p - centre) / radius;
+        const Eigen::Vector3d world = to_world(p);
+        double value = 0.80 + 0.35 * (0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012));
+        const double fleck = ValueNoise(world / 0.015 + Eigen::Vector3d(17.0, 0.0, 0.0));
+        if (fleck > 0.8) value += 2.5 * (fleck - 0.8);
+        const double pit = ValueNoise(world / 0.02 + Eigen::Vector3d(0.0, 31.0, 0.0));
+        if (pit < 0.12) value *= 0.6 + 0.4 * pit / 0.12;
         const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
-        write(x, y, p.z(), 0.75 * light * (0.80 + 0.35 * speckle));
+        write(x, y, p.z(), 0.80 * light * value);
       }
     }
   }
