@@ -121,8 +121,15 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
                            (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
   };
 
-  // The tether holder: dark, glossy plastic above the fly, filling the image above its edge,
-  // with a bright reflection along the edge and broad highlights that differ between cameras.
+  // The tether holder: glossy plastic above the fly, filling the image above its edge, with a
+  // bright reflection along the edge and broad highlights that differ between cameras. Its sheen
+  // reflects the rig's lights into the cameras that see the fly obliquely or from the front; to
+  // those that see it from the side it is dark, as in the sample (grey 0.4-0.55 and 0.1-0.2).
+  const Eigen::Vector3d up = scene.up, forward = scene.forward;
+  Eigen::Vector3d towards_camera = camera.Center() - scene.holder_edge;
+  towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();
+  const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
+  const double sheen = 0.42 * std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
   const Eigen::Vector2d edge = camera.Project(scene.holder_edge);
   for (int y = 0; y < std::min(height, static_cast<int>(edge.y())); ++y) {
     float* row = shade.ptr<float>(y);
@@ -135,8 +142,10 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
       // Long horizontal reflections on the holder's glossy underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
-      row[x] = static_cast<float>(0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
-                                  0.40 * rim + 1.2 * glare + 1.3 * streak);
+      row[x] = static_cast<float>(
+          0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 30.0, 11.0 + camera.id))) +
+          0.30 * rim + 1.0 * glare + 0.6 * streak);
     }
   }
 

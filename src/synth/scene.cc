@@ -94,6 +94,7 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
   scene.ball_centre = frame.ToWorld(fly.ball().centre);
   scene.holder_edge = frame.ToWorld(Eigen::Vector3d(0.1, 0.0, 0.46 * fly.dimensions().scale));
   scene.up = frame.axes.col(2);
+  scene.forward = frame.axes.col(0);
   return scene;
 }
 

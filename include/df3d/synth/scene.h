@@ -36,9 +36,11 @@ struct Scene {
   FlyGeometry fly;
   Eigen::Vector3d ball_centre;
   double ball_radius = 0.0;
-  // The lower edge of the tether holder above the thorax, and the world's up direction.
+  // The lower edge of the tether holder above the thorax, the world's up direction and the
+  // direction the fly faces.
   Eigen::Vector3d holder_edge;
   Eigen::Vector3d up;
+  Eigen::Vector3d forward;
 };
 
 Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const BodyFrame& frame);
