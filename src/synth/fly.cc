@@ -53,8 +53,9 @@ constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 
 // The axis bends down this much from the waist to the tip (degrees); the pose's abdomen_pitch
 // is its direction half way.
 constexpr double kAbdomenBend = -32.0;
-// Where a stripe keypoint lies on its segment: the dark band near the segment's back edge (in
-// the segment's unit coordinates, +1 its front) and how far up the side (degrees).
+// Where a stripe keypoint lies on its segment: on the dark band near the segment's back edge
+// (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
+// how far up the side (degrees).
 constexpr double kStripeAlong = -0.25;
 constexpr double kStripeElevation = 60.0;
 // The segments the three stripe keypoints lie on.

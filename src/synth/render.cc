@@ -124,7 +124,7 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
   // The tether holder: glossy plastic above the fly, filling the image above its edge, with a
   // bright reflection along the edge and broad highlights that differ between cameras. Its sheen
   // reflects the rig's lights into the cameras that see the fly obliquely or from the front; to
-  // those that see it from the side it is dark, as in the sample (grey 0.4-0.55 and 0.1-0.2).
+  // those that see it from the side it is dark, as in the sample (grey 0.4-0.56 and 0.08-0.2).
   const Eigen::Vector3d up = scene.up, forward = scene.forward;
   Eigen::Vector3d towards_camera = camera.Center() - scene.holder_edge;
   towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "df3d/io/calibration.h"
@@ -115,6 +117,19 @@ TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
   }
   ASSERT_GT(visible, 200);
   EXPECT_GT(static_cast<double>(bright) / visible, 0.95) << bright << " of " << visible;
+}
+
+TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
+  // In the sample the holder above the fly is grey 0.4-0.56 to cameras 0, 2, 3, 4 and 6 and
+  // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0).
+  std::array<double, 7> top{};
+  for (int c = 0; c < 7; ++c) {
+    const cv::Mat image =
+        cv::imread((Exp() / "images" / fmt::format("camera_{}_img_0.jpg", c)).string(), cv::IMREAD_GRAYSCALE);
+    top[c] = cv::mean(image.rowRange(0, 40))[0] / 255.0;
+  }
+  for (int c : {1, 5}) EXPECT_LT(top[c], 0.25) << "camera " << c;
+  for (int c : {0, 2, 3, 4, 6}) EXPECT_GT(top[c], 0.35) << "camera " << c;
 }
 
 TEST_F(SynthExperiment, VisibilityComesFromTheDepthTestAndMatchesTheRig) {
