@@ -17,6 +17,19 @@ shift $(( $# >= 2 ? 2 : 1 ))
 df3d=$build/df3d
 mkdir -p "$work"
 
+# A fly already in WORK_DIR is not rendered again, so WORK_DIR must hold one renderer's flies:
+# its fingerprint (the hash of a one-frame fly's images and truth) is kept there, and a run with
+# a renderer that draws otherwise stops before training on a mix.
+probe=$(mktemp -d)
+trap 'rm -rf "$probe"' EXIT
+"$df3d" -q synth --out "$probe/fly" --seed 1 --frames 1 --behaviour forward >/dev/null
+fingerprint=$(cd "$probe/fly" && find images truth -type f | sort | xargs sha256sum | sha256sum | cut -d' ' -f1)
+if [ -f "$work/renderer.sha256" ] && [ "$(cat "$work/renderer.sha256")" != "$fingerprint" ]; then
+  echo "error: $work holds flies of another renderer ($work/renderer.sha256); use a new WORK_DIR" >&2
+  exit 2
+fi
+echo "$fingerprint" > "$work/renderer.sha256"
+
 synth() {  # name seed frames behaviour [genotype]
   [ -d "$work/$1/images" ] && return
   "$df3d" -q synth --out "$work/$1" --seed "$2" --frames "$3" --behaviour "$4" ${5:+--genotype "$5"} --force
