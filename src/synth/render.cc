@@ -111,15 +111,29 @@ double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d
   return albedo * (0.50 + 0.35 * facing + 0.15 * top);
 }
 
+// The rays through a camera's pixels, with z = 1 (synthetic cameras have no distortion); the
+// focal lengths inverted once, as a division per pixel is a tenth of the time a pixel takes.
+class PixelRays {
+ public:
+  explicit PixelRays(const Camera& camera)
+      : cx_(camera.intrinsics[2]),
+        cy_(camera.intrinsics[3]),
+        inverse_fx_(1.0 / camera.intrinsics[0]),
+        inverse_fy_(1.0 / camera.intrinsics[1]) {}
+  Eigen::Vector3d operator()(int x, int y) const {
+    return Eigen::Vector3d((x - cx_) * inverse_fx_, (y - cy_) * inverse_fy_, 1.0);
+  }
+
+ private:
+  double cx_, cy_, inverse_fx_, inverse_fy_;
+};
+
 // Draws what does not move: the tether holder and the ball.
 void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
   const int width = camera.width, height = camera.height;
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
-  const auto ray = [&](int x, int y) {
-    return Eigen::Vector3d((x - camera.intrinsics[2]) / camera.intrinsics[0],
-                           (y - camera.intrinsics[3]) / camera.intrinsics[1], 1.0);
-  };
+  const PixelRays ray(camera);
 
   // The tether holder: glossy plastic above the fly, filling the image above its edge, with a
   // bright reflection along the edge and broad highlights that differ between cameras. Its sheen
@@ -195,23 +209,6 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
     }
   }
 }
-
-// The rays through a camera's pixels, with z = 1 (synthetic cameras have no distortion); the
-// focal lengths inverted once, as a division per pixel is a tenth of the time a pixel takes.
-class PixelRays {
- public:
-  explicit PixelRays(const Camera& camera)
-      : cx_(camera.intrinsics[2]),
-        cy_(camera.intrinsics[3]),
-        inverse_fx_(1.0 / camera.intrinsics[0]),
-        inverse_fy_(1.0 / camera.intrinsics[1]) {}
-  Eigen::Vector3d operator()(int x, int y) const {
-    return Eigen::Vector3d((x - cx_) * inverse_fx_, (y - cy_) * inverse_fy_, 1.0);
-  }
-
- private:
-  double cx_, cy_, inverse_fx_, inverse_fy_;
-};
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
   const Eigen::Vector3d centre = camera.WorldToCamera(e.centre);
