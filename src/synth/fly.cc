@@ -50,9 +50,10 @@ constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 
                                                              {0.67, 0.30, 0.40, 0.33},
                                                              {0.86, 0.27, 0.33, 0.25},
                                                              {1.00, 0.17, 0.24, 0.17}}};
-// The axis bends down this much from the waist to the tip (degrees); the pose's abdomen_pitch
-// is its direction half way.
+// The axis bends down this much from the waist to the tip (degrees, not 0); the pose's
+// abdomen_pitch is its direction half way.
 constexpr double kAbdomenBend = -32.0;
+static_assert(kAbdomenBend != 0.0, "Abdomen() divides by the bend");
 // Where a stripe keypoint lies on its segment: on the dark band near the segment's back edge
 // (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
 // how far up the side (degrees).
@@ -62,24 +63,21 @@ constexpr double kStripeElevation = 60.0;
 constexpr std::array<int, 3> kStripeSegments = {0, 2, 4};
 
 // The abdomen's segments in the body frame: each an ellipsoid on the bent axis, turned with it,
-// so that changing abdomen_pitch turns the whole abdomen rigidly about the waist.
+// so that changing abdomen_pitch turns the whole abdomen rigidly about the waist. The axis is an
+// arc: its pitch changes at a constant rate along it, so that a point's distance `along` from
+// the waist integrates (-cos, sin) of the pitch in closed form.
 std::vector<Ellipsoid> Abdomen(const FlyPose& pose, double scale) {
-  const auto pitch = [&](double along) {
-    return pose.abdomen_pitch + kAbdomenBend * (along - kAbdomenSegments.back().along / 2.0);
-  };
+  const double start = (pose.abdomen_pitch - 0.5 * kAbdomenBend * kAbdomenSegments.back().along) * kDegree;
+  const double rate = kAbdomenBend * kDegree;  // radians per unit along
   std::vector<Ellipsoid> segments;
-  Eigen::Vector3d point = kWaist * scale;  // on the axis, walked from the waist in small steps
-  double walked = 0.0;
-  constexpr double kStep = 0.01;
   for (const AbdomenSegment& segment : kAbdomenSegments) {
-    for (; walked < segment.along; walked += kStep) {
-      const double theta = pitch(walked + 0.5 * kStep) * kDegree;
-      point += kStep * scale * Eigen::Vector3d(-std::cos(theta), 0.0, std::sin(theta));
-    }
-    const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pitch(segment.along));
+    const double pitch = start + rate * segment.along;
+    const Eigen::Vector3d on_axis(-(std::sin(pitch) - std::sin(start)) / rate, 0.0,
+                                  -(std::cos(pitch) - std::cos(start)) / rate);
+    const Eigen::Matrix3d turn = Rotation(Eigen::Vector3d::UnitY(), pitch / kDegree);
     const Eigen::Matrix3d size =
         Eigen::Vector3d(segment.half_length, segment.half_width, segment.half_height).asDiagonal() * scale;
-    segments.push_back({point, turn * size, Part::kAbdomen, 0.60});
+    segments.push_back({kWaist * scale + on_axis * scale, turn * size, Part::kAbdomen, 0.60});
   }
   return segments;
 }

@@ -31,7 +31,7 @@ struct FlyPose {
   double head_yaw = 0.0;    // degrees, towards the left side (-y) positive
   // Degrees, tip up positive: the abdomen's axis half way along (it bends down 32 degrees from
   // the waist to the tip). A tethered fly's abdomen hangs down behind the thorax: -35 puts the
-  // stripes within 0.07 units of where the sample's triangulate (bench/synth_stance.py).
+  // stripes within 0.08 units of where the sample's triangulate (bench/synth_stance.py).
   double abdomen_pitch = -35.0;
 };
 
