@@ -16,13 +16,17 @@ constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "
 // Segment radii (coxa, femur, tibia, tarsus), millimetres, times the body scale: 1.3 times the
 // first ones, as the sample's legs look thicker side by side (bench/synth_vs_real.png).
 constexpr std::array<double, 4> kRadii = {0.070, 0.052, 0.036, 0.024};
+// Their albedos: the thin distal segments are dimmer, as in the sample, whose femora, tibiae and
+// tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
+constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
 }
 
-// Head and abdomen pivots, body frame.
-const Eigen::Vector3d kNeck(0.60, 0.0, 0.05);
+// Head and abdomen pivots, body frame. The head sits deep in the thorax's front, where the
+// sample's antennae triangulate (bench/synth_stance.py: 1.34 forward of the coxae's centre).
+const Eigen::Vector3d kNeck(0.46, 0.0, 0.05);
 const Eigen::Vector3d kWaist(-0.35, 0.0, -0.07);
 
 // Body parts that both the keypoints and the geometry need, in the body frame.
@@ -48,17 +52,19 @@ constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 
                                                              {0.29, 0.33, 0.45, 0.40},
                                                              {0.48, 0.32, 0.44, 0.38},
                                                              {0.67, 0.30, 0.40, 0.33},
-                                                             {0.86, 0.27, 0.33, 0.25},
-                                                             {1.00, 0.17, 0.24, 0.17}}};
+                                                             {0.86, 0.27, 0.36, 0.25},
+                                                             {1.00, 0.17, 0.26, 0.17}}};
 // The axis bends down this much from the waist to the tip (degrees, not 0); the pose's
 // abdomen_pitch is its direction half way.
 constexpr double kAbdomenBend = -32.0;
 static_assert(kAbdomenBend != 0.0, "Abdomen() divides by the bend");
 // Where a stripe keypoint lies on its segment: on the dark band near the segment's back edge
 // (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
-// how far up the side (degrees).
+// how far up the side (degrees): near the top, just inside the dorsal outline of a side view,
+// where the sample's detections are as grey (median 55-76 in cameras 1 and 5, 73-99 in 0 and 6;
+// these 55-91). Its triangulate nearer the midline still: 0.04-0.06 from it, these 0.18-0.21.
 constexpr double kStripeAlong = -0.25;
-constexpr double kStripeElevation = 60.0;
+constexpr double kStripeElevation = 72.0;
 // The segments the three stripe keypoints lie on.
 constexpr std::array<int, 3> kStripeSegments = {0, 2, 4};
 
@@ -108,9 +114,10 @@ double BallClearance(const std::vector<Ellipsoid>& ellipsoids, const Ball& ball)
   return nearest;
 }
 
-// The antenna's base and tip, head coordinates; y = +1 right, -1 left.
-Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.07 * y, 0.06}; }
-Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.08 * y, 0.12}; }
+// The antenna's base and tip, head coordinates; y = +1 right, -1 left. The tips splay out to
+// the eyes' inner edges, as the sample's do (0.31 from the midline).
+Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.09 * y, 0.08}; }
+Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.18 * y, 0.10}; }
 
 // `count` bristles of `length` on the upper two thirds of an ellipsoid, spread evenly (a golden
 // angle spiral), each leaning backwards from the surface normal; the same pattern on every fly,
@@ -165,6 +172,11 @@ FlyModel::FlyModel(std::uint64_t seed) {
     ball_.centre.z() =
         std::min(ball_.centre.z(), leg[4].z() - std::sqrt(r * r - d.x() * d.x() - d.y() * d.y()));
   }
+  std::uniform_real_distribution<double> tilt(-1.0, 1.0);
+  const double roll = 4.0 * tilt(rng), pitch = 3.0 * tilt(rng);
+  holder_.edge = Eigen::Vector3d(0.1, 0.0, 0.46 * dimensions_.scale);
+  holder_.normal = Rotation(Eigen::Vector3d::UnitX(), roll) * Rotation(Eigen::Vector3d::UnitY(), pitch) *
+                   Eigen::Vector3d::UnitZ();
 }
 
 FlyPose FlyModel::OnBall(FlyPose pose) const {
@@ -258,12 +270,16 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   g.ellipsoids.push_back(thorax);
   const Eigen::Matrix3d head = HeadRotation(pose);
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
-  const Ellipsoid head_shape{on_head({0.20, 0.0, 0.0}), head * diagonal(0.23, 0.40, 0.33), Part::kHead, 0.60};
+  // The head: short from front to back, as tall as it is wide, and as wide as the thorax with its
+  // eyes, which cover most of its sides and bulge out at its upper corners, level with the top of
+  // the thorax (the sample's front and oblique views).
+  const Ellipsoid head_shape{on_head({0.18, 0.0, 0.02}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
+                             0.60};
   g.ellipsoids.push_back(head_shape);
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
-        {on_head({0.20, 0.21 * y, 0.02}), head * diagonal(0.15, 0.13, 0.22), Part::kEye, 0.48});
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.03 * s, Part::kAntenna, 0.60});
+        {on_head({0.17, 0.25 * y, 0.09}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.58});
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.022 * s, Part::kAntenna, 0.50});
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
@@ -282,8 +298,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   for (const auto& leg : legs) {
     for (int seg = 0; seg < 4; ++seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
-      g.capsules.push_back({leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, seg == 0 ? 0.60 : 0.54,
-                            seg == 0 ? 0.7 : 1.0});
+      g.capsules.push_back(
+          {leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg], seg == 0 ? 0.7 : 1.0});
     }
   }
   return g;

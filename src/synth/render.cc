@@ -1,5 +1,6 @@
 #include "df3d/synth/render.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -128,6 +129,37 @@ class PixelRays {
   double cx_, cy_, inverse_fx_, inverse_fy_;
 };
 
+// The holder's lower edge in a camera: per image column, the row above which the holder is. The
+// edge is the line through scene.holder_edge in the holder's plane, across the camera's
+// horizontal direction to the fly (`towards_camera`), bowed up by kHolderBow times the square of
+// the distance from the fly, as the rim of a shallow dish; so that the plate's tilt, the bow and
+// the perspective curve and tilt it differently in each camera.
+std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
+                                   const Eigen::Vector3d& towards_camera) {
+  constexpr double kHolderBow = 0.008;  // per unit of the calibration
+  constexpr double kReach = 12.0;       // the edge is followed this far to either side (units)
+  const Eigen::Vector3d& normal = scene.holder_normal;
+  const Eigen::Vector3d along = towards_camera.cross(normal).normalized();
+  // The projected edge, as (column, row) pairs in the order of the columns.
+  std::vector<Eigen::Vector2d> curve;
+  for (double s = -kReach; s <= kReach; s += 0.02) {
+    const Eigen::Vector3d p = scene.holder_edge + s * along + kHolderBow * s * s * normal;
+    if (camera.WorldToCamera(p).z() <= 0.1) continue;
+    curve.push_back(camera.Project(p));
+  }
+  if (curve.size() < 2) return std::vector<double>(camera.width, -1.0);  // not in view: no holder
+  if (curve.front().x() > curve.back().x()) std::reverse(curve.begin(), curve.end());
+  std::vector<double> rows(camera.width);
+  std::size_t k = 0;
+  for (int x = 0; x < camera.width; ++x) {
+    while (k + 2 < curve.size() && curve[k + 1].x() < x) ++k;
+    const Eigen::Vector2d &a = curve[k], &b = curve[k + 1];
+    const double w = b.x() > a.x() ? std::clamp((x - a.x()) / (b.x() - a.x()), 0.0, 1.0) : 0.0;
+    rows[x] = a.y() + w * (b.y() - a.y());
+  }
+  return rows;
+}
+
 // Draws what does not move: the tether holder and the ball.
 void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
   const int width = camera.width, height = camera.height;
@@ -144,11 +176,13 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
   towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();
   const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
   const double sheen = 0.42 * std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
-  const Eigen::Vector2d edge = camera.Project(scene.holder_edge);
-  for (int y = 0; y < std::min(height, static_cast<int>(edge.y())); ++y) {
+  const std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
+  const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
+  for (int y = 0; y < std::min(height, lowest); ++y) {
     float* row = shade.ptr<float>(y);
-    const double above_edge = edge.y() - y;
     for (int x = 0; x < width; ++x) {
+      const double above_edge = edge[x] - y;
+      if (above_edge <= 0.0) continue;
       const double rim = std::exp(-std::pow((above_edge - 3.0) / 2.5, 2)) *
                          std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
       const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 160.0, y / 45.0, 7.0 + camera.id)), 5.0) *
@@ -262,11 +296,13 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     // A segment: a dark tergite band near its back edge (unit x = +1 is its front), soft-edged,
     // across the back and the sides, fading towards the belly; the stripe keypoints lie on it.
     const double core = std::clamp(1.0 - std::abs(unit.x() + 0.3) / 0.2, 0.0, 1.0);
-    const double dorsal = std::clamp(unit.dot(up_local) + 0.4, 0.0, 1.0);
+    const double dorsal = std::clamp((unit.dot(up_local) + 0.2) / 0.4, 0.0, 1.0);
     albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
   }
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
-  double hair = 0.92 + 0.16 * ValueNoise(world / 0.02);
+  // The cuticle's hair, and the compound eye's facets: a finer, deeper mottle.
+  double hair = ce.part == Part::kEye ? 0.84 + 0.28 * ValueNoise(world / 0.012)
+                                      : 0.92 + 0.16 * ValueNoise(world / 0.02);
   if (ce.part == Part::kThorax || ce.part == Part::kHead) {
     // Bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =
@@ -280,7 +316,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
 // and a darker rim, hiding nothing and leaving the depth as it is.
 void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& sheet, cv::Mat& shade,
               const cv::Mat& depth) {
-  constexpr double kOpacity = 0.30;
+  constexpr double kOpacity = 0.18;
   const CamEllipsoid wing = InCamera(camera, rotation, sheet);
   const cv::Rect box = EllipsoidFootprint(camera, sheet, wing);
   const EllipsoidSilhouette silhouette(camera, wing.centre, wing.inverse);
@@ -351,27 +387,54 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
       if (nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
     });
   }
-  // The body, where it is nearest: shaded and textured once per pixel. Its outline against the
-  // background is soft: where the surface turns away from the camera it lets what is behind show
-  // through, as the translucent cuticle and its hair do. (Where another of the body's parts is
-  // behind, which is not shaded, the outline is sharp.)
+  // The body, where it is nearest: shaded and textured once per pixel. Its outline is soft:
+  // where the surface turns away from the camera it lets what is behind show through, as the
+  // translucent cuticle and its hair do. Behind it is the background, or the next of the body's
+  // parts along the ray, which is shaded there too (only at these few pixels), so that the head
+  // merges into the thorax and the abdomen's segments into each other.
+  std::vector<Eigen::Vector3d> up_local;
+  for (const CamEllipsoid& e : ellipsoids) up_local.push_back((e.inverse * up_cam).normalized());
+  const auto hit_at = [&](int k, const Eigen::Vector3d& d, double t) {
+    EllipsoidHit hit;
+    hit.d = d;
+    hit.view = -d.normalized();
+    hit.t = t;
+    hit.unit = t * (ellipsoids[k].inverse * d) - ellipsoids[k].unit_centre;  // as intersected
+    hit.normal = (ellipsoids[k].inverse.transpose() * hit.unit).normalized();
+    return hit;
+  };
+  const auto opacity_of = [](const EllipsoidHit& hit) {
+    return std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
+  };
+  // The grey level behind the outline of ellipsoid `front` (met at t) at a pixel whose ray meets
+  // `layers` ellipsoids, over the background `background`.
+  const auto behind = [&](int front, int x, int y, const Eigen::Vector3d& d, double t, int layers,
+                          double background) {
+    int next = -1;
+    double next_t = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < first_capsule; ++j) {
+      if (j == front || !ellipsoid_boxes[j].contains(cv::Point(x, y))) continue;
+      Eigen::Vector3d unit;
+      const double tj = IntersectEllipsoid(ellipsoids[j], d, &unit);
+      if (tj >= t && tj < next_t) next = j, next_t = tj;
+    }
+    if (next < 0) return background;
+    const EllipsoidHit hit = hit_at(next, d, next_t);
+    const double opacity = layers > 2 ? 1.0 : opacity_of(hit);  // a third part behind is not shaded
+    return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], up_local[next], hit) +
+           (1.0 - opacity) * background;
+  };
   for (int k = 0; k < first_capsule; ++k) {
-    const Eigen::Vector3d up_local = (ellipsoids[k].inverse * up_cam).normalized();
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
       if (surface.at<std::int16_t>(y, x) != k) return;
-      EllipsoidHit hit;
-      hit.d = ray(x, y);
-      hit.view = -hit.d.normalized();
-      hit.t = ray_length.at<double>(y, x);
-      hit.unit = hit.t * (ellipsoids[k].inverse * hit.d) - ellipsoids[k].unit_centre;  // as intersected
-      hit.normal = (ellipsoids[k].inverse.transpose() * hit.unit).normalized();
-      const double opacity = b.layers.at<std::uint8_t>(y, x) > 1
-                                 ? 1.0
-                                 : std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
+      const EllipsoidHit hit = hit_at(k, ray(x, y), ray_length.at<double>(y, x));
+      const double opacity = opacity_of(hit);
       float& s = shade.at<float>(y, x);
+      const int layers = b.layers.at<std::uint8_t>(y, x);
+      const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, hit.d, hit.t, layers, s) : s;
       s = static_cast<float>(opacity *
-                                 ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local, hit) +
-                             (1.0 - opacity) * s);
+                                 ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit) +
+                             (1.0 - opacity) * back);
     });
   }
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so

@@ -92,7 +92,8 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
   }
   scene.ball_radius = fly.ball().radius;
   scene.ball_centre = frame.ToWorld(fly.ball().centre);
-  scene.holder_edge = frame.ToWorld(Eigen::Vector3d(0.1, 0.0, 0.46 * fly.dimensions().scale));
+  scene.holder_edge = frame.ToWorld(fly.holder().edge);
+  scene.holder_normal = frame.axes * fly.holder().normal;
   scene.up = frame.axes.col(2);
   scene.forward = frame.axes.col(0);
   return scene;

@@ -102,7 +102,8 @@ TEST_F(SynthExperiment, TruthProjectsOntoTruth2DWithTheTrueCameras) {
 
 TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
   const auto rows = ReadTruth2D(Exp() / "truth" / "points2d.csv");
-  int visible = 0, bright = 0;
+  const Skeleton& skeleton = Fly().skeleton;
+  std::vector<int> limbs, stripes;  // grey levels at the visible joints' pixels
   for (const auto& row : rows) {
     if (!row.visible) continue;
     const cv::Mat image =
@@ -110,13 +111,23 @@ TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
                    cv::IMREAD_GRAYSCALE);
     const int value =
         image.at<unsigned char>(static_cast<int>(std::lround(row.y)), static_cast<int>(std::lround(row.x)));
-    ++visible;
-    // Far above the black background (grey < 20). In the real sample 93 % of DeepFly3D's
-    // detections are above 70 (the dark stripes and thin tarsi are the rest).
-    bright += value > 70;
+    const bool stripe = skeleton.joint_names()[row.joint].find("stripe") != std::string::npos;
+    (stripe ? stripes : limbs).push_back(value);
   }
-  ASSERT_GT(visible, 200);
-  EXPECT_GT(static_cast<double>(bright) / visible, 0.95) << bright << " of " << visible;
+  ASSERT_GT(limbs.size(), 200u);
+  ASSERT_GT(stripes.size(), 20u);
+  // The legs' and antennae's joints: far above the black background (grey < 20). In the real
+  // sample 96 % of DeepFly3D's detections of them are above 70 (the thin tarsi are the rest).
+  const auto above = std::count_if(limbs.begin(), limbs.end(), [](int v) { return v > 70; });
+  EXPECT_GT(static_cast<double>(above) / limbs.size(), 0.95) << above << " of " << limbs.size();
+  // The stripes lie on the abdomen's dark bands: darker than the limbs' joints, but on the fly.
+  // (The sample's: median grey 78, its leg joints' 98-140.)
+  const auto median = [](std::vector<int> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  EXPECT_LT(median(stripes), median(limbs) - 20);
+  EXPECT_GT(median(stripes), 45);
 }
 
 TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {

@@ -94,6 +94,13 @@ struct Ball {
   double radius = 9.0;  // units of the calibration, as the sample's ball images
 };
 
+// The tether holder above the fly, as this fly is mounted under it, body frame: a plate whose
+// underside passes just below the top of the thorax, tilted a few degrees from level.
+struct Holder {
+  Eigen::Vector3d edge = Eigen::Vector3d::Zero();     // where its lower edge passes over the thorax
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // its underside's normal, pointing up
+};
+
 class FlyModel {
  public:
   // An average fly with a few % of variation between seeds, left and right mirror images.
@@ -115,6 +122,9 @@ class FlyModel {
   // The ball the fly stands on, as high as the standing tarsi let it be: they all rest on its
   // shoulders, 0.06-0.15 units above its surface (the lowest 0.06), as the sample's do.
   const Ball& ball() const { return ball_; }
+  // The holder: rolled within 4 and pitched within 3 degrees of level (seed), as no two flies are
+  // mounted alike; the sample's is rolled a few degrees, its left side down.
+  const Holder& holder() const { return holder_; }
 
  private:
   // One leg's joints, body_coxa .. tarsus_tip.
@@ -122,6 +132,7 @@ class FlyModel {
 
   FlyDimensions dimensions_;
   Ball ball_;
+  Holder holder_;
 };
 
 }  // namespace df3d::synth

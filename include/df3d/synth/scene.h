@@ -36,9 +36,10 @@ struct Scene {
   FlyGeometry fly;
   Eigen::Vector3d ball_centre;
   double ball_radius = 0.0;
-  // The lower edge of the tether holder above the thorax, the world's up direction and the
-  // direction the fly faces.
+  // The lower edge of the tether holder above the thorax and its underside's normal (up), the
+  // world's up direction and the direction the fly faces.
   Eigen::Vector3d holder_edge;
+  Eigen::Vector3d holder_normal;
   Eigen::Vector3d up;
   Eigen::Vector3d forward;
 };
