@@ -62,7 +62,7 @@ static_assert(kAbdomenBend != 0.0, "Abdomen() divides by the bend");
 // (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
 // how far up the side (degrees): near the top, just inside the dorsal outline of a side view,
 // where the sample's detections are as grey (median 55-76 in cameras 1 and 5, 73-99 in 0 and 6;
-// these 55-91). Its triangulate nearer the midline still: 0.04-0.06 from it, these 0.18-0.21.
+// these 55-91). The sample's triangulate nearer the midline still: 0.04-0.06 from it, these 0.18-0.21.
 constexpr double kStripeAlong = -0.25;
 constexpr double kStripeElevation = 72.0;
 // The segments the three stripe keypoints lie on.

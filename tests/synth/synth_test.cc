@@ -16,6 +16,8 @@
 #include "df3d/io/npy.h"
 #include "df3d/io/points2d.h"
 #include "df3d/io/points3d.h"
+#include "df3d/synth/render.h"
+#include "df3d/synth/scene.h"
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/error.h"
 #include "df3d/util/hash.h"
@@ -141,6 +143,36 @@ TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
   }
   for (int c : {1, 5}) EXPECT_LT(top[c], 0.25) << "camera " << c;
   for (int c : {0, 2, 3, 4, 6}) EXPECT_GT(top[c], 0.35) << "camera " << c;
+}
+
+TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
+  // The background alone (holder and ball) in camera 0, which sees the fly obliquely and to
+  // which the holder shines, for flies mounted differently (seeds), the cameras the same.
+  const Rig& rig = Fly().rig;
+  const BodyFrame body = AnimalFrame(rig);
+  const Camera camera = TrueCameras(rig, 1).cameras[0];
+  // The row where the holder ends at a column: the first from the top that is black.
+  const auto edge_row = [&](const cv::Mat& image, int column) {
+    for (int y = 0; y < image.rows; ++y)
+      if (image.at<unsigned char>(y, column) < 25) return y;
+    return image.rows;
+  };
+  std::vector<int> tilts;
+  for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
+    const FlyModel fly(seed);
+    const Scene scene = MakeScene(FlyGeometry{}, fly, body);
+    RenderBuffers buffers;
+    const cv::Mat image = CameraRenderer(camera, scene, RenderOptions{}).Render(scene.fly, 0, &buffers).image;
+    // Over the thorax, where the fly hangs from it.
+    const Eigen::Vector2d over = camera.Project(scene.holder_edge);
+    EXPECT_NEAR(edge_row(image, static_cast<int>(over.x())), over.y(), 3.0) << "seed " << seed;
+    // A few degrees from level, across the image.
+    const int tilt = edge_row(image, 20) - edge_row(image, image.cols - 21);
+    EXPECT_LT(std::abs(tilt), 120) << "seed " << seed;
+    tilts.push_back(tilt);
+  }
+  const auto [low, high] = std::minmax_element(tilts.begin(), tilts.end());
+  EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
 }
 
 TEST_F(SynthExperiment, VisibilityComesFromTheDepthTestAndMatchesTheRig) {

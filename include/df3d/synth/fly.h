@@ -123,7 +123,7 @@ class FlyModel {
   // shoulders, 0.06-0.15 units above its surface (the lowest 0.06), as the sample's do.
   const Ball& ball() const { return ball_; }
   // The holder: rolled within 4 and pitched within 3 degrees of level (seed), as no two flies are
-  // mounted alike; the sample's is rolled a few degrees, its left side down.
+  // mounted alike (the sample's edge tilts by a few degrees in its oblique views).
   const Holder& holder() const { return holder_; }
 
  private:
