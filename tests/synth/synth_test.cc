@@ -175,6 +175,78 @@ TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
   EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
 }
 
+// Two balls of the body seen by camera 1 over an empty background, without blur or noise: a large
+// one and, in front of it towards the camera, a small one whose outline lies over the large one.
+class SynthOutline : public ::testing::Test {
+ protected:
+  SynthOutline() : camera_(TrueCameras(Fly().rig, 1).cameras[1]) {
+    scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
+    scene_.ball_radius = 0.0;
+    scene_.holder_edge = scene_.up * 1000.0;  // out of view
+    towards_camera_ = camera_.Center().normalized();
+  }
+  Ellipsoid Ball(const Eigen::Vector3d& centre, double radius) const {
+    return {centre, Eigen::Matrix3d::Identity() * radius, Part::kAntenna, 0.6};  // no texture but hair
+  }
+  View Render(const std::vector<Ellipsoid>& balls) {
+    scene_.fly.ellipsoids = balls;
+    RenderBuffers buffers;
+    const View view =
+        CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0}).Render(scene_.fly, 0, &buffers);
+    return {view.image.clone(), view.depth.clone()};
+  }
+  // The mean grey of `image` over the pixels between fractions `inner` and `outer` of the
+  // projected radius of a ball at `centre`.
+  double Ring(const cv::Mat& image, const Eigen::Vector3d& centre, double radius, double inner,
+              double outer) const {
+    const Eigen::Vector2d c = camera_.Project(centre);
+    const double pixels = camera_.intrinsics[0] * radius / camera_.WorldToCamera(centre).z();
+    double sum = 0.0;
+    int count = 0;
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const double r = (Eigen::Vector2d(x, y) - c).norm() / pixels;
+        if (r >= inner && r < outer) sum += image.at<unsigned char>(y, x), ++count;
+      }
+    }
+    return count > 0 ? sum / count : -1.0;
+  }
+  // |a - b| / b, averaged over the same ring.
+  double RingChange(const cv::Mat& a, const cv::Mat& b, const Eigen::Vector3d& centre, double radius,
+                    double inner, double outer) const {
+    cv::Mat change;
+    cv::absdiff(a, b, change);
+    return Ring(change, centre, radius, inner, outer) / Ring(b, centre, radius, inner, outer);
+  }
+  Camera camera_;
+  Scene scene_;
+  Eigen::Vector3d towards_camera_;
+};
+
+TEST_F(SynthOutline, IsSoftOverTheBackground) {
+  const Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  const cv::Mat image = Render({Ball(centre, 0.8)}).image;
+  const double inside = Ring(image, centre, 0.8, 0.4, 0.6);
+  ASSERT_GT(inside, 100.0);
+  // Its outermost pixels let the background show through: a hard outline would be 0.6-0.7 of
+  // the grey inside there.
+  EXPECT_LT(Ring(image, centre, 0.8, 0.985, 0.998), 0.45 * inside);
+  EXPECT_LT(Ring(image, centre, 0.8, 1.01, 1.1), 2.0) << "nothing outside";
+}
+
+TEST_F(SynthOutline, MergesIntoThePartBehind) {
+  const Eigen::Vector3d back = Eigen::Vector3d::Zero(), front = towards_camera_ * 1.0;
+  const View alone = Render({Ball(back, 0.8)});
+  const View both = Render({Ball(back, 0.8), Ball(front, 0.3)});
+  // The small ball is drawn, nearer than the large one...
+  const Eigen::Vector2d middle = camera_.Project(front);
+  const cv::Point pixel(static_cast<int>(middle.x()), static_cast<int>(middle.y()));
+  EXPECT_LT(both.depth.at<float>(pixel), alone.depth.at<float>(pixel) - 0.4f);  // 0.5 nearer
+  // ... and at its outline the large one shows through: a hard outline there, its shading turned
+  // away from the camera, would be a dark ring about 30 % below the large ball's grey.
+  EXPECT_LT(RingChange(both.image, alone.image, front, 0.3, 0.985, 0.998), 0.18);
+}
+
 TEST_F(SynthExperiment, VisibilityComesFromTheDepthTestAndMatchesTheRig) {
   // Cameras 0-2 see the right side, 4-6 the left; camera 3 the front legs of both sides.
   const auto rows = ReadTruth2D(Exp() / "truth" / "points2d.csv");
