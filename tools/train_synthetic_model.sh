@@ -3,9 +3,10 @@
 # them with `df3d train`, and scores it on held-out flies (other seeds) with `df3d eval2d`.
 #   tools/train_synthetic_model.sh WORK_DIR [build/release] [extra df3d train flags...]
 # WORK_DIR receives the rendered flies (~1.5 GB) and the training folders; the model is copied to
-# models/ only by hand, after reading the scores. Two stages: a network trained from scratch on
+# models/ only by hand, after reading the scores. Three stages: a network trained from scratch on
 # five flies (WORK_DIR/model), then fine-tuned with five more grooming flies (WORK_DIR/model-groom),
-# whose front tarsi sweeping the head were the first network's weak point. The extra train flags
+# whose front tarsi sweeping the head were the first network's weak point, then settled at a
+# lower learning rate (WORK_DIR/model-low). The extra train flags
 # go to the first stage; a stage whose model.pt exists is not trained again.
 # INITIAL=NET.pt replaces the first stage by a network trained before (how the shipped model was
 # made from its predecessor: models/README.md).
@@ -68,7 +69,16 @@ initial=${INITIAL:-$work/model/model.pt}
     --out "$work/model-groom" --initial "$initial" --batch 2 --lr 1e-4 --patience 2 \
     --epoch-examples 2000 --epochs 8 --name "synthetic-fly"
 
+# Third stage: three epochs at a tenth of the rate from the second stage's last epoch. The
+# second stage's schedule lowers the rate only once its validation loss stops falling, which
+# may not happen within its 8 epochs; the lower rate is what settles the network (step 8 of
+# models/README.md: validation RMSE 3.5-4.9 px at 1e-4, then 2.7 px after one epoch at 1e-5).
+[ -f "$work/model-low/model.pt" ] ||
+  "$df3d" train --data "$work"/train-* "$work"/groom-* --val "$work/val-forward" "$work/val-groom" \
+    --out "$work/model-low" --initial "$work/model-groom/last.pt" --batch 2 --lr 1e-5 --patience 2 \
+    --epoch-examples 2000 --epochs 3 --name "synthetic-fly"
+
 for t in "$work"/test-*/; do
-  "$df3d" -q pose2d "$t" --model "$work/model-groom/model.pt"
+  "$df3d" -q pose2d "$t" --model "$work/model-low/model.pt"
   "$df3d" eval2d "$t" | head -2
 done
