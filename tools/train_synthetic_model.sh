@@ -72,7 +72,7 @@ initial=${INITIAL:-$work/model/model.pt}
 # Third stage: three epochs at a tenth of the rate from the second stage's last epoch. The
 # second stage's schedule lowers the rate only once its validation loss stops falling, which
 # may not happen within its 8 epochs; the lower rate is what settles the network (step 8 of
-# models/README.md: validation RMSE 3.5-4.9 px at 1e-4, then 2.7 px after one epoch at 1e-5).
+# models/README.md: validation RMSE 3.5-13 px at 1e-4, then 2.7 px after one epoch at 1e-5).
 [ -f "$work/model-low/model.pt" ] ||
   "$df3d" train --data "$work"/train-* "$work"/groom-* --val "$work/val-forward" "$work/val-groom" \
     --out "$work/model-low" --initial "$work/model-groom/last.pt" --batch 2 --lr 1e-5 --patience 2 \
