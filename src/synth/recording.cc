@@ -29,11 +29,18 @@ std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, co
   return keypoints;
 }
 
+std::vector<FlyPose> PosesOnBall(const FlyModel& fly, const std::vector<Bout>& bouts, double fps,
+                                 std::uint64_t seed) {
+  std::vector<FlyPose> poses = GeneratePoses(bouts, fps, seed);
+  for (FlyPose& pose : poses) pose = fly.OnBall(pose);
+  return poses;
+}
+
 Recording MakeRecording(const RigSetup& setup, Behaviour behaviour, int frames, std::uint64_t seed) {
   const Rig& rig = setup.rig;
   const FlyModel fly(seed);
-  std::vector<FlyPose> poses = GeneratePoses(PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
-  for (FlyPose& pose : poses) pose = fly.OnBall(pose);
+  const std::vector<FlyPose> poses =
+      PosesOnBall(fly, PlanBehaviour(behaviour, frames, rig.fps, seed), rig.fps, seed);
   Recording recording;
   recording.keypoints = WorldKeypoints(fly, AnimalFrame(rig), poses, setup.skeleton);
   recording.true_cameras = TrueCameras(rig, seed);

@@ -95,8 +95,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
     bouts = PlanBehaviour(*ParseBehaviour(options.behaviour), options.frames < 0 ? 100 : options.frames,
                           rig.fps, options.seed);
   }
-  std::vector<FlyPose> poses = GeneratePoses(bouts, rig.fps, options.seed);
-  for (FlyPose& pose : poses) pose = fly.OnBall(pose);
+  const std::vector<FlyPose> poses = PosesOnBall(fly, bouts, rig.fps, options.seed);
   const int frames = static_cast<int>(poses.size());
   const int cameras = rig.num_cameras();
   const CameraGroup truth_cameras = TrueCameras(rig, options.seed);

@@ -16,6 +16,11 @@
 
 namespace df3d::synth {
 
+// The poses the bouts' generators make (GeneratePoses), each put on the fly's ball
+// (FlyModel::OnBall): the poses of every synthetic experiment, rendered or not.
+std::vector<FlyPose> PosesOnBall(const FlyModel& fly, const std::vector<Bout>& bouts, double fps,
+                                 std::uint64_t seed);
+
 // Keypoints of `poses` in the world, frames x skeleton joints. Throws InputError if the skeleton
 // names a joint the synthetic fly does not have.
 std::vector<std::vector<Eigen::Vector3d>> WorldKeypoints(const FlyModel& fly, const BodyFrame& body,
