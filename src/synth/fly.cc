@@ -13,9 +13,12 @@ constexpr double kDegree = M_PI / 180.0;
 constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", "LH"};
 constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus",
                                                     "tarsus_tip"};
-// Segment radii (coxa, femur, tibia, tarsus), millimetres, times the body scale: 1.3 times the
-// first ones, as the sample's legs look thicker side by side (bench/synth_vs_real.png).
-constexpr std::array<double, 4> kRadii = {0.070, 0.052, 0.036, 0.024};
+// Segment radii (coxa, femur, tibia, tarsus) at their proximal and distal ends, millimetres,
+// times the body scale. The femur tapers most, as in the sample, where the legs' widths at half
+// their peak grey over the background are 24-28 px for femora, 14-20 for tibiae and 12-14 for
+// tarsi (bench/RESULTS.md, "synth: how close").
+constexpr std::array<double, 4> kRadii = {0.072, 0.064, 0.040, 0.031};
+constexpr std::array<double, 4> kDistalRadii = {0.068, 0.050, 0.034, 0.026};
 // Their albedos: the thin distal segments are dimmer, as in the sample, whose femora, tibiae and
 // tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
@@ -295,11 +298,11 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   AddBristles(head_shape, 16, 0.10 * s, &g.bristles);
   for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, &g.bristles);
   const auto legs = LegJoints(pose);
-  for (const auto& leg : legs) {
+  for (std::size_t l = 0; l < legs.size(); ++l) {
     for (int seg = 0; seg < 4; ++seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
-      g.capsules.push_back(
-          {leg[seg], leg[seg + 1], kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg], seg == 0 ? 0.7 : 1.0});
+      g.capsules.push_back({legs[l][seg], legs[l][seg + 1], kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg],
+                            seg == 0 ? 0.7 : 1.0, kDistalRadii[seg] / kRadii[seg], static_cast<int>(l)});
     }
   }
   return g;

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "capsule.h"
 #include "silhouette.h"
 
 namespace df3d::synth {
@@ -59,10 +60,10 @@ struct CamEllipsoid {
 };
 
 struct CamCapsule {
-  Eigen::Vector3d a, b;
-  double radius;
+  RayCapsule shape;
   double albedo;
   double opacity;
+  int limb;
 };
 
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (`inline` here and below: called per pixel
@@ -75,32 +76,6 @@ inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d
   if (disc < 0.0) return -1.0;
   const double t = (-b - std::sqrt(disc)) / (2.0 * a);
   *unit = t * md - mc;
-  return t;
-}
-
-// Ray (origin 0, unit direction d) against a capsule; distance along d or -1.
-inline double IntersectCapsule(const CamCapsule& cap, const Eigen::Vector3d& d, Eigen::Vector3d* normal) {
-  const Eigen::Vector3d ba = cap.b - cap.a, oa = -cap.a;
-  const double baba = ba.dot(ba), bard = ba.dot(d), baoa = ba.dot(oa), rdoa = d.dot(oa), oaoa = oa.dot(oa);
-  const double r2 = cap.radius * cap.radius;
-  const double a = baba - bard * bard, b = baba * rdoa - baoa * bard,
-               c = baba * oaoa - baoa * baoa - r2 * baba;
-  double h = b * b - a * c;
-  if (h < 0.0) return -1.0;
-  double t = (-b - std::sqrt(h)) / a;
-  const double y = baoa + t * bard;
-  if (y > 0.0 && y < baba) {
-    const Eigen::Vector3d p = t * d;
-    *normal = (p - cap.a - ba * (y / baba)).normalized();
-    return t;
-  }
-  // One of the end caps.
-  const Eigen::Vector3d oc = y <= 0.0 ? oa : Eigen::Vector3d(-cap.b);
-  const double bb = d.dot(oc), cc = oc.dot(oc) - r2;
-  h = bb * bb - cc;
-  if (h < 0.0) return -1.0;
-  t = -bb - std::sqrt(h);
-  *normal = (t * d + oc).normalized();
   return t;
 }
 
@@ -160,40 +135,48 @@ std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
   return rows;
 }
 
-// Draws what does not move: the tether holder and the ball.
-void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
+// Draws what does not move: the tether holder and the ball. Returns the holder as the camera sees
+// it, for the fly's reflection in it.
+HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
   const int width = camera.width, height = camera.height;
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
   const PixelRays ray(camera);
 
-  // The tether holder: glossy plastic above the fly, filling the image above its edge, with a
-  // bright reflection along the edge and broad highlights that differ between cameras. Its sheen
+  // The tether holder: glossy plastic above the fly, filling the image above its edge. Its sheen
   // reflects the rig's lights into the cameras that see the fly obliquely or from the front; to
   // those that see it from the side it is dark, as in the sample (grey 0.4-0.56 and 0.08-0.2).
+  // The lights' reflections are sharp-edged patches, long along the edge and saturating, as in
+  // the sample's oblique views; a faint bright line runs along the edge itself.
   const Eigen::Vector3d up = scene.up, forward = scene.forward;
   Eigen::Vector3d towards_camera = camera.Center() - scene.holder_edge;
   towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();
   const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
-  const double sheen = 0.42 * std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
-  const std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
+  const double shine = std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
+  const double sheen = 0.42 * shine;
+  const auto smoothstep = [](double v) {
+    v = std::clamp(v, 0.0, 1.0);
+    return v * v * (3.0 - 2.0 * v);
+  };
+  std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
   const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
   for (int y = 0; y < std::min(height, lowest); ++y) {
     float* row = shade.ptr<float>(y);
     for (int x = 0; x < width; ++x) {
       const double above_edge = edge[x] - y;
       if (above_edge <= 0.0) continue;
-      const double rim = std::exp(-std::pow((above_edge - 3.0) / 2.5, 2)) *
+      const double rim = std::exp(-std::pow((above_edge - 2.0) / 1.5, 2)) *
                          std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
-      const double glare = std::pow(ValueNoise(Eigen::Vector3d(x / 160.0, y / 45.0, 7.0 + camera.id)), 5.0) *
-                           std::exp(-above_edge / 60.0);
-      // Long horizontal reflections on the holder's glossy underside, brightest near its edge.
+      const double spot = ValueNoise(Eigen::Vector3d(x / 260.0, above_edge / 14.0, 21.0 + camera.id));
+      const double highlight = shine * smoothstep((spot - 0.68) / 0.05) * std::exp(-above_edge / 40.0) *
+                               (0.6 + 0.4 * ValueNoise(Eigen::Vector3d(x / 40.0, y / 3.0, 5.0 + camera.id)));
+      // Faint long reflections on the holder's underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(
-          0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+          0.04 + 0.08 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
           sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 30.0, 11.0 + camera.id))) +
-          0.30 * rim + 1.0 * glare + 0.6 * streak);
+          0.25 * rim + 1.1 * highlight + 0.25 * streak);
     }
   }
 
@@ -242,6 +225,9 @@ void DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv
       }
     }
   }
+  // The fly shows in the holder where the holder is dark, to the side cameras; in the oblique and
+  // front ones the sheen outshines it.
+  return {edge, 0.7 * (1.0 - shine)};
 }
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
@@ -251,7 +237,8 @@ CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, con
 }
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
-  return {camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.albedo, c.opacity};
+  return {RayCapsule(camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.radius * c.taper),
+          c.albedo, c.opacity, c.limb};
 }
 
 cv::Rect EllipsoidFootprint(const Camera& camera, const Ellipsoid& e, const CamEllipsoid& ce) {
@@ -259,7 +246,8 @@ cv::Rect EllipsoidFootprint(const Camera& camera, const Ellipsoid& e, const CamE
 }
 
 cv::Rect CapsuleFootprint(const Camera& camera, const CamCapsule& cc) {
-  return Footprint(camera, cc.a, cc.radius) | Footprint(camera, cc.b, cc.radius);
+  return Footprint(camera, cc.shape.a(), cc.shape.radius_a()) |
+         Footprint(camera, cc.shape.b(), cc.shape.radius_b());
 }
 
 // Calls f(x, y) for the pixels of `box` in the silhouette's spans.
@@ -373,7 +361,8 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
   for (const Capsule& c : fly.capsules) {
     capsules.push_back(InCamera(camera, c));
     capsule_boxes.push_back(CapsuleFootprint(camera, capsules.back()));
-    capsule_silhouettes.emplace_back(camera, capsules.back().a, capsules.back().b, c.radius);
+    capsule_silhouettes.emplace_back(camera, capsules.back().shape.a(), capsules.back().shape.b(),
+                                     c.radius);  // the wider end
   }
   const int first_capsule = static_cast<int>(ellipsoids.size());
 
@@ -440,32 +429,96 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
   // that a leg over the body shows as a faint outline and one over the background as a soft
   // bright line. Nearly flat shading, cheap enough to compute at every pixel nearer than what is
-  // there.
-  for (std::size_t k = 0; k < capsules.size(); ++k) {
-    const int index = first_capsule + static_cast<int>(k);
-    ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
-      const Eigen::Vector3d unit_d = ray(x, y).normalized();
-      Eigen::Vector3d normal;
-      const double t = IntersectCapsule(capsules[k], unit_d, &normal);
-      if (t <= 0.0 || !nearer(x, y, t * unit_d.z(), index)) return;
-      const double facing = std::abs(normal.dot(unit_d));
-      const double opacity =
-          capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
-      float& s = shade.at<float>(y, x);
-      s = static_cast<float>(opacity * capsules[k].albedo * (0.62 + 0.38 * facing) + (1.0 - opacity) * s);
-    });
+  // there. A limb's segments are drawn as one body: each pixel takes the most opaque of them, so
+  // that at a joint, where two overlap, their rims do not add up to a bright knob.
+  const cv::Vec3f kNoLimb(0.0f, 0.0f, std::numeric_limits<float>::infinity());
+  if (b.limb.size() != depth.size()) {  // kept at kNoLimb between limbs
+    b.limb.create(depth.rows, depth.cols, CV_32FC3);
+    b.limb.setTo(kNoLimb);
+  }
+  for (std::size_t first = 0; first < capsules.size();) {
+    std::size_t end = first + 1;
+    while (end < capsules.size() && capsules[first].limb >= 0 && capsules[end].limb == capsules[first].limb)
+      ++end;
+    for (std::size_t k = first; k < end; ++k) {
+      ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+        const Eigen::Vector3d unit_d = ray(x, y).normalized();
+        Eigen::Vector3d normal;
+        const double t = capsules[k].shape.Intersect(unit_d, &normal);
+        const double z = t * unit_d.z();
+        if (t <= 0.0 || !(z < depth.at<float>(y, x))) return;
+        const double facing = std::abs(normal.dot(unit_d));
+        const double opacity =
+            capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
+        cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
+        if (opacity > limb[0]) limb[0] = opacity, limb[1] = capsules[k].albedo * (0.62 + 0.38 * facing);
+        limb[2] = std::min(limb[2], static_cast<float>(z));
+      });
+    }
+    // Drawn over what is there, and b.limb reset where it was written.
+    for (std::size_t k = first; k < end; ++k) {
+      ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+        cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
+        if (limb[0] <= 0.0f) return;
+        depth.at<float>(y, x) = limb[2];
+        surface.at<std::int16_t>(y, x) = static_cast<std::int16_t>(first_capsule + first);
+        float& s = shade.at<float>(y, x);
+        s = limb[0] * limb[1] + (1.0f - limb[0]) * s;
+        limb = kNoLimb;
+      });
+    }
+    first = end;
   }
   for (const Capsule& bristle : fly.bristles) {
     const CamCapsule hair = InCamera(camera, bristle);
-    ForEachPixel(CapsuleSilhouette(camera, hair.a, hair.b, hair.radius), CapsuleFootprint(camera, hair),
-                 [&](int x, int y) {
+    ForEachPixel(CapsuleSilhouette(camera, hair.shape.a(), hair.shape.b(), hair.shape.radius_a()),
+                 CapsuleFootprint(camera, hair), [&](int x, int y) {
                    const Eigen::Vector3d unit_d = ray(x, y).normalized();
-                   Eigen::Vector3d normal;
-                   const double t = IntersectCapsule(hair, unit_d, &normal);
+                   const double t = hair.shape.Intersect(unit_d, nullptr);
                    if (t > 0.0 && t * unit_d.z() < depth.at<float>(y, x)) shade.at<float>(y, x) = hair.albedo;
                  });
   }
   for (const Ellipsoid& wing : fly.wings) DrawWing(camera, rotation, wing, shade, depth);
+}
+
+// The fly mirrored in the holder's glossy underside: above the edge, each pixel takes the fly's
+// grey as far below the edge as it is above, dimmer further up, blurred by the gloss. In the
+// sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
+// the holder is otherwise dark.
+void ReflectFly(const HolderView& holder, RenderBuffers& b) {
+  const std::vector<double>& edge = holder.edge;
+  constexpr double kFadePx = 80.0;  // e-folding distance above the edge
+  constexpr int kGlossPx = 13;      // the blur of the reflection: twice a box this wide (sigma 5.3 px)
+  const int lowest =
+      std::min(b.shade.rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
+  if (lowest <= 0 || holder.reflectance <= 0.0) return;
+  b.reflection.create(lowest, b.shade.cols, CV_32FC1);
+  b.reflection.setTo(0.0f);
+  int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
+  for (int y = 0; y < lowest; ++y) {
+    float* row = b.reflection.ptr<float>(y);
+    for (int x = 0; x < b.shade.cols; ++x) {
+      const double above_edge = edge[x] - y;
+      if (above_edge <= 0.0) continue;
+      const int source = static_cast<int>(std::lround(edge[x] + above_edge));
+      if (source >= b.shade.rows || b.surface.at<std::int16_t>(source, x) < 0) continue;
+      row[x] = static_cast<float>(holder.reflectance * std::exp(-above_edge / kFadePx) *
+                                  b.shade.at<float>(source, x));
+      first = std::min(first, x), last = std::max(last, x);
+    }
+  }
+  if (last < 0) return;
+  // Blurred and added over those columns only, and as far as the blur spreads them.
+  const int margin = kGlossPx;
+  first = std::max(0, first - margin), last = std::min(b.shade.cols - 1, last + margin);
+  cv::Mat columns = b.reflection.colRange(first, last + 1);
+  for (int pass = 0; pass < 2; ++pass) cv::blur(columns, columns, cv::Size(kGlossPx, kGlossPx));
+  for (int y = 0; y < lowest; ++y) {
+    const float* r = b.reflection.ptr<float>(y);
+    float* s = b.shade.ptr<float>(y);
+    for (int x = first; x <= last; ++x)
+      if (edge[x] - y > 0.0) s[x] += r[x];
+  }
 }
 
 }  // namespace
@@ -475,7 +528,7 @@ CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const R
   background_shade_ = cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(kBackground));
   background_depth_ =
       cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
-  DrawBackground(camera_, scene, background_shade_, background_depth_);
+  holder_ = DrawBackground(camera_, scene, background_shade_, background_depth_);
 }
 
 View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const {
@@ -483,6 +536,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
   DrawFly(camera_, fly, up_, b);
+  ReflectFly(holder_, b);
   if (options_.blur_sigma_px > 0.0) {
     cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
   } else {
@@ -521,8 +575,7 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
       const Eigen::Vector3d unit_d = ray(pixels[k].x, pixels[k].y).normalized();
-      Eigen::Vector3d normal;
-      const double t = IntersectCapsule(cc, unit_d, &normal);
+      const double t = cc.shape.Intersect(unit_d, nullptr);
       if (t > 0.0 && t * unit_d.z() < depth[k]) depth[k] = static_cast<float>(t * unit_d.z());
     }
   }

@@ -48,12 +48,17 @@ struct Ellipsoid {
   double albedo;  // 0..1 brightness under the rig's infrared light
 };
 
+// A capsule, or a tapered one (a round cone): the hull of a sphere at a and a smaller one at b.
 struct Capsule {
   Eigen::Vector3d a, b;
-  double radius;
+  double radius;  // at a
   Part part;
   double albedo;
   double opacity = 1.0;  // at its core; 1 hides what is behind (a leg is translucent at its rims)
+  double taper = 1.0;    // the radius at b over the radius at a, in (0, 1]
+  // Consecutive capsules of the same limb (>= 0; -1: none) are drawn as one translucent body,
+  // so that where two of them overlap, at a joint, their rims do not add up.
+  int limb = -1;
 };
 
 struct FlyGeometry {

@@ -29,7 +29,15 @@ struct View {
 // Images a render works in, kept between renders so that their memory is reused.
 struct RenderBuffers {
   cv::Mat shade, depth, surface, ray_length, blurred, noise, image;
-  cv::Mat layers;  // how many of the body's ellipsoids each pixel's ray meets
+  cv::Mat layers;      // how many of the body's ellipsoids each pixel's ray meets
+  cv::Mat limb;        // a limb's most opaque segment per pixel: opacity, grey, depth
+  cv::Mat reflection;  // the fly mirrored in the holder, over the rows above the holder's edge
+};
+
+// The tether holder as a camera sees it.
+struct HolderView {
+  std::vector<double> edge;  // per column, the row above which the holder is
+  double reflectance = 0.0;  // of the fly, at the edge
 };
 
 // Renders the views of one camera: the background (holder, ball), which does not move, is drawn
@@ -50,6 +58,7 @@ class CameraRenderer {
   RenderOptions options_;
   cv::Mat background_shade_;
   cv::Mat background_depth_;
+  HolderView holder_;
 };
 
 // Renders the scene as `camera` sees it (its distortion is ignored: synthetic cameras have none).

@@ -1,0 +1,227 @@
+// The renderer's look, on scenes made in the test: the holder, the outlines of the body's parts
+// and the legs' segments, each rendered alone or side by side with a variant.
+#include "df3d/synth/render.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+
+#include "df3d/io/config_files.h"
+#include "df3d/synth/fly.h"
+#include "df3d/synth/scene.h"
+
+namespace df3d::synth {
+namespace {
+
+const RigSetup& Fly() {
+  static const RigSetup setup = LoadRigSetup("rig_deepfly3d.toml");
+  return setup;
+}
+
+// The row where the holder ends at a column: the first from the top that is black.
+int HolderEdgeRow(const cv::Mat& image, int column) {
+  for (int y = 0; y < image.rows; ++y)
+    if (image.at<unsigned char>(y, column) < 25) return y;
+  return image.rows;
+}
+
+TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
+  // The background alone (holder and ball) in camera 0, which sees the fly obliquely and to
+  // which the holder shines, for flies mounted differently (seeds), the cameras the same.
+  const Rig& rig = Fly().rig;
+  const BodyFrame body = AnimalFrame(rig);
+  const Camera camera = TrueCameras(rig, 1).cameras[0];
+  std::vector<int> tilts;
+  for (const std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
+    const FlyModel fly(seed);
+    const Scene scene = MakeScene(FlyGeometry{}, fly, body);
+    RenderBuffers buffers;
+    const cv::Mat image = CameraRenderer(camera, scene, RenderOptions{}).Render(scene.fly, 0, &buffers).image;
+    // Over the thorax, where the fly hangs from it.
+    const Eigen::Vector2d over = camera.Project(scene.holder_edge);
+    EXPECT_NEAR(HolderEdgeRow(image, static_cast<int>(over.x())), over.y(), 3.0) << "seed " << seed;
+    // A few degrees from level, across the image.
+    const int tilt = HolderEdgeRow(image, 20) - HolderEdgeRow(image, image.cols - 21);
+    EXPECT_LT(std::abs(tilt), 120) << "seed " << seed;
+    tilts.push_back(tilt);
+  }
+  const auto [low, high] = std::minmax_element(tilts.begin(), tilts.end());
+  EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
+}
+
+// Two balls of the body seen by camera 1 over an empty background, without blur or noise: a large
+// one and, in front of it towards the camera, a small one whose outline lies over the large one.
+class SynthOutline : public ::testing::Test {
+ protected:
+  SynthOutline() : camera_(TrueCameras(Fly().rig, 1).cameras[1]) {
+    scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
+    scene_.ball_radius = 0.0;
+    scene_.holder_edge = scene_.up * 1000.0;  // out of view
+    towards_camera_ = camera_.Center().normalized();
+  }
+  Ellipsoid Ball(const Eigen::Vector3d& centre, double radius) const {
+    return {centre, Eigen::Matrix3d::Identity() * radius, Part::kAntenna, 0.6};  // no texture but hair
+  }
+  View Render(const std::vector<Ellipsoid>& balls) {
+    scene_.fly.ellipsoids = balls;
+    RenderBuffers buffers;
+    const View view =
+        CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0}).Render(scene_.fly, 0, &buffers);
+    return {view.image.clone(), view.depth.clone()};
+  }
+  // The mean grey of `image` over the pixels between fractions `inner` and `outer` of the
+  // projected radius of a ball at `centre`.
+  double Ring(const cv::Mat& image, const Eigen::Vector3d& centre, double radius, double inner,
+              double outer) const {
+    const Eigen::Vector2d c = camera_.Project(centre);
+    const double pixels = camera_.intrinsics[0] * radius / camera_.WorldToCamera(centre).z();
+    double sum = 0.0;
+    int count = 0;
+    for (int y = 0; y < image.rows; ++y) {
+      for (int x = 0; x < image.cols; ++x) {
+        const double r = (Eigen::Vector2d(x, y) - c).norm() / pixels;
+        if (r >= inner && r < outer) sum += image.at<unsigned char>(y, x), ++count;
+      }
+    }
+    return count > 0 ? sum / count : -1.0;
+  }
+  // |a - b| / b, averaged over the same ring.
+  double RingChange(const cv::Mat& a, const cv::Mat& b, const Eigen::Vector3d& centre, double radius,
+                    double inner, double outer) const {
+    cv::Mat change;
+    cv::absdiff(a, b, change);
+    return Ring(change, centre, radius, inner, outer) / Ring(b, centre, radius, inner, outer);
+  }
+  Camera camera_;
+  Scene scene_;
+  Eigen::Vector3d towards_camera_;
+};
+
+TEST_F(SynthOutline, IsSoftOverTheBackground) {
+  const Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  const cv::Mat image = Render({Ball(centre, 0.8)}).image;
+  const double inside = Ring(image, centre, 0.8, 0.4, 0.6);
+  ASSERT_GT(inside, 100.0);
+  // Its outermost pixels let the background show through: a hard outline would be 0.6-0.7 of
+  // the grey inside there.
+  EXPECT_LT(Ring(image, centre, 0.8, 0.985, 0.998), 0.45 * inside);
+  EXPECT_LT(Ring(image, centre, 0.8, 1.01, 1.1), 2.0) << "nothing outside";
+}
+
+TEST_F(SynthOutline, MergesIntoThePartBehind) {
+  const Eigen::Vector3d back = Eigen::Vector3d::Zero(), front = towards_camera_ * 1.0;
+  const View alone = Render({Ball(back, 0.8)});
+  const View both = Render({Ball(back, 0.8), Ball(front, 0.3)});
+  // The small ball is drawn, nearer than the large one...
+  const Eigen::Vector2d middle = camera_.Project(front);
+  const cv::Point pixel(static_cast<int>(middle.x()), static_cast<int>(middle.y()));
+  EXPECT_LT(both.depth.at<float>(pixel), alone.depth.at<float>(pixel) - 0.4f);  // 0.5 nearer
+  // ... and at its outline the large one shows through: a hard outline there, its shading turned
+  // away from the camera, would be a dark ring about 30 % below the large ball's grey.
+  EXPECT_LT(RingChange(both.image, alone.image, front, 0.3, 0.985, 0.998), 0.18);
+}
+
+TEST(SynthHolder, MirrorsTheFlyAboveIt) {
+  // Camera 1 sees the fly from the side, where the holder is dark but for the fly's reflection:
+  // in the sample, the 40 rows above the holder's edge over the fly are grey 80-100 in camera 1
+  // and 35-67 in camera 5, against 0-45 to the sides.
+  const Rig& rig = Fly().rig;
+  const Camera camera = TrueCameras(rig, 1).cameras[1];
+  const FlyModel fly(1);
+  RenderBuffers buffers;
+  const auto render = [&](const FlyGeometry& body) {
+    const Scene scene = MakeScene(body, fly, AnimalFrame(rig));
+    return CameraRenderer(camera, scene, RenderOptions{}).Render(scene.fly, 0, &buffers).image.clone();
+  };
+  const cv::Mat with = render(fly.Geometry(StandingPose())), without = render(FlyGeometry{});
+  const int over =
+      static_cast<int>(camera.Project(MakeScene(FlyGeometry{}, fly, AnimalFrame(rig)).holder_edge).x());
+  const auto band = [&](const cv::Mat& image, int x0) {  // 20 rows above the edge, 40 columns
+    const int edge = HolderEdgeRow(without, x0 + 20);
+    return cv::mean(image(cv::Rect(x0, edge - 25, 40, 20)))[0];
+  };
+  EXPECT_GT(band(with, over - 20), band(without, over - 20) + 30.0) << "over the fly";
+  EXPECT_NEAR(band(with, 10), band(without, 10), 2.0) << "at the image's left edge, far from it";
+}
+
+// A limb of two segments, or a segment alone, seen by camera 1 over an empty background, without
+// blur or noise.
+class SynthLimb : public ::testing::Test {
+ protected:
+  SynthLimb() : camera_(TrueCameras(Fly().rig, 1).cameras[1]) {
+    scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
+    scene_.ball_radius = 0.0;
+    scene_.holder_edge = scene_.up * 1000.0;  // out of view
+    // Across the camera's view, level.
+    across_ = camera_.Center().normalized().cross(scene_.up).normalized();
+  }
+  cv::Mat Render(const std::vector<Capsule>& segments) {
+    scene_.fly.capsules = segments;
+    RenderBuffers buffers;
+    return CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0})
+        .Render(scene_.fly, 0, &buffers)
+        .image.clone();
+  }
+  // The projected radius at a point of the scene of a sphere of `radius` there.
+  double Pixels(const Eigen::Vector3d& p, double radius) const {
+    return camera_.intrinsics[0] * radius / camera_.WorldToCamera(p).z();
+  }
+  // The width of what is drawn (grey above 5) across the projected segment a-b at fraction f.
+  double Width(const cv::Mat& image, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double f) const {
+    const Eigen::Vector2d pa = camera_.Project(a), pb = camera_.Project(b);
+    const Eigen::Vector2d centre = pa + f * (pb - pa), axis = (pb - pa).normalized();
+    const Eigen::Vector2d normal(-axis.y(), axis.x());
+    int drawn = 0;
+    for (double s = -60.0; s <= 60.0; s += 0.25) {
+      const Eigen::Vector2d p = centre + s * normal;
+      drawn += image.at<unsigned char>(static_cast<int>(std::lround(p.y())),
+                                       static_cast<int>(std::lround(p.x()))) > 5;
+    }
+    return drawn * 0.25;
+  }
+  Camera camera_;
+  Scene scene_;
+  Eigen::Vector3d across_;
+};
+
+TEST_F(SynthLimb, TapersFromItsProximalEnd) {
+  const Eigen::Vector3d a = -0.6 * across_, b = 0.6 * across_;
+  const cv::Mat image = Render({{a, b, 0.08, Part::kLeg, 0.6, 1.0, 0.5}});
+  // The radius falls from 0.08 at a to 0.04 at b: 0.07 a quarter along, 0.05 three quarters.
+  for (const double f : {0.25, 0.75}) {
+    const Eigen::Vector3d p = a + f * (b - a);
+    EXPECT_NEAR(Width(image, a, b, f), 2.0 * Pixels(p, 0.08 * (1.0 - 0.5 * f)), 1.5) << "at " << f;
+  }
+  // An untapered one is as wide at both places.
+  const cv::Mat straight = Render({{a, b, 0.08, Part::kLeg, 0.6}});
+  EXPECT_NEAR(Width(straight, a, b, 0.25), Width(straight, a, b, 0.75), 1.0);
+}
+
+TEST_F(SynthLimb, ItsJointsShowNoBrightKnob) {
+  // A femur and a tibia bent at the knee; drawn as one limb, the knee is nowhere brighter than
+  // where one of them alone would draw it. Drawn as two separate capsules, their translucent
+  // rims add up over the background there.
+  const Eigen::Vector3d hip = -0.5 * across_, knee = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d foot = knee + 0.5 * (0.5 * across_ - 0.866 * scene_.up);
+  const Capsule femur{hip, knee, 0.064, Part::kLeg, 0.58, 1.0, 0.78, 0};
+  const Capsule tibia{knee, foot, 0.040, Part::kLeg, 0.49, 1.0, 0.85, 0};
+  cv::Mat alone;
+  cv::max(Render({femur}), Render({tibia}), alone);
+  const auto brighter = [&](const cv::Mat& image) {
+    cv::Mat excess;
+    cv::subtract(image, alone, excess);  // saturates at 0
+    double most = 0.0;
+    cv::minMaxLoc(excess, nullptr, &most);
+    return most;
+  };
+  EXPECT_LE(brighter(Render({femur, tibia})), 1.0);
+  Capsule femur_apart = femur, tibia_apart = tibia;
+  femur_apart.limb = tibia_apart.limb = -1;
+  EXPECT_GT(brighter(Render({femur_apart, tibia_apart})), 8.0) << "the knob the test guards against";
+}
+
+}  // namespace
+}  // namespace df3d::synth
