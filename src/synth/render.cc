@@ -146,19 +146,28 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   // The tether holder: glossy plastic above the fly, filling the image above its edge. Its sheen
   // reflects the rig's lights into the cameras that see the fly obliquely or from the front; to
   // those that see it from the side it is dark, as in the sample (grey 0.4-0.56 and 0.08-0.2).
-  // The lights' reflections are sharp-edged patches, long along the edge and saturating, as in
-  // the sample's oblique views; a faint bright line runs along the edge itself.
+  // A faint bright line runs along the edge itself.
   const Eigen::Vector3d up = scene.up, forward = scene.forward;
   Eigen::Vector3d towards_camera = camera.Center() - scene.holder_edge;
   towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();
   const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
   const double shine = std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
   const double sheen = 0.42 * shine;
-  const auto smoothstep = [](double v) {
-    v = std::clamp(v, 0.0, 1.0);
-    return v * v * (3.0 - 2.0 * v);
-  };
   std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
+  // The rig's lights mirrored in the glossy plate: one to three long bright wedges along the
+  // edge, each tapering to its ends and streaked along its length, saturating at its core, as in
+  // the sample's oblique views; where they lie is the camera's (the lights do not move).
+  struct Highlight {
+    double centre, half_length;  // columns
+    double height, thickness;    // rows above the edge; half-thickness at the middle
+    double peak;
+  };
+  std::vector<Highlight> highlights;
+  cv::RNG lights(0x5eed + 7919 * static_cast<std::uint64_t>(camera.id));
+  for (int count = 1 + lights.uniform(0, 3), k = 0; k < count; ++k) {
+    highlights.push_back({lights.uniform(0.0, static_cast<double>(width)), lights.uniform(80.0, 300.0),
+                          lights.uniform(8.0, 60.0), lights.uniform(4.0, 28.0), lights.uniform(0.5, 1.3)});
+  }
   const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
   for (int y = 0; y < std::min(height, lowest); ++y) {
     float* row = shade.ptr<float>(y);
@@ -167,16 +176,22 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
       if (above_edge <= 0.0) continue;
       const double rim = std::exp(-std::pow((above_edge - 2.0) / 1.5, 2)) *
                          std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
-      const double spot = ValueNoise(Eigen::Vector3d(x / 260.0, above_edge / 14.0, 21.0 + camera.id));
-      const double highlight = shine * smoothstep((spot - 0.68) / 0.05) * std::exp(-above_edge / 40.0) *
-                               (0.6 + 0.4 * ValueNoise(Eigen::Vector3d(x / 40.0, y / 3.0, 5.0 + camera.id)));
+      double highlight = 0.0;
+      for (const Highlight& h : highlights) {
+        const double along = (x - h.centre) / h.half_length;
+        if (std::abs(along) >= 1.0) continue;
+        const double taper = 1.0 - along * along;
+        const double across = (above_edge - h.height) / (h.thickness * taper + 0.5);
+        highlight += h.peak * taper * std::exp(-across * across);
+      }
+      highlight *= shine * (0.75 + 0.25 * ValueNoise(Eigen::Vector3d(x / 60.0, y / 6.0, 5.0 + camera.id)));
       // Faint long reflections on the holder's underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(
           0.04 + 0.08 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
-          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 30.0, 11.0 + camera.id))) +
-          0.25 * rim + 1.1 * highlight + 0.25 * streak);
+          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) +
+          0.25 * rim + 1.1 * highlight + 0.15 * streak);
     }
   }
 
