@@ -135,14 +135,22 @@ TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
 TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
   // In the sample the holder above the fly is grey 0.4-0.56 to cameras 0, 2, 3, 4 and 6 and
   // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0).
-  std::array<double, 7> top{};
+  // The lights' highlights in it saturate the sensor in the oblique and front cameras: in the
+  // sample 4.1 % of their top 120 rows, against 0.14 % in the side cameras.
+  std::array<double, 7> top{}, saturated{};
   for (int c = 0; c < 7; ++c) {
     const cv::Mat image =
         cv::imread((Exp() / "images" / fmt::format("camera_{}_img_0.jpg", c)).string(), cv::IMREAD_GRAYSCALE);
     top[c] = cv::mean(image.rowRange(0, 40))[0] / 255.0;
+    const cv::Mat upper = image.rowRange(0, 120);
+    saturated[c] = static_cast<double>(cv::countNonZero(upper >= 250)) / upper.total();
   }
   for (int c : {1, 5}) EXPECT_LT(top[c], 0.25) << "camera " << c;
   for (int c : {0, 2, 3, 4, 6}) EXPECT_GT(top[c], 0.35) << "camera " << c;
+  const double oblique = (saturated[0] + saturated[2] + saturated[3] + saturated[4] + saturated[6]) / 5.0;
+  EXPECT_GT(oblique, 0.01);
+  EXPECT_LT(oblique, 0.15);
+  for (int c : {1, 5}) EXPECT_LT(saturated[c], 0.005) << "camera " << c;
 }
 
 TEST_F(SynthExperiment, VisibilityComesFromTheDepthTestAndMatchesTheRig) {
