@@ -189,7 +189,7 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(
-          0.04 + 0.08 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+          0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
           sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) +
           0.25 * rim + 1.1 * highlight + 0.15 * streak);
     }
