@@ -1,0 +1,197 @@
+#include "background.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+#include "raster.h"
+#include "silhouette.h"
+
+namespace df3d::synth {
+namespace {
+
+// The holder's lower edge in a camera: per image column, the row above which the holder is. The
+// edge is the line through scene.holder_edge in the holder's plane, across the camera's
+// horizontal direction to the fly (`towards_camera`), bowed up by kHolderBow times the square of
+// the distance from the fly, as the rim of a shallow dish; so that the plate's tilt, the bow and
+// the perspective curve and tilt it differently in each camera.
+std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
+                                   const Eigen::Vector3d& towards_camera) {
+  constexpr double kHolderBow = 0.008;  // per unit of the calibration
+  constexpr double kReach = 12.0;       // the edge is followed this far to either side (units)
+  const Eigen::Vector3d& normal = scene.holder_normal;
+  const Eigen::Vector3d along = towards_camera.cross(normal).normalized();
+  // The projected edge, as (column, row) pairs in the order of the columns.
+  std::vector<Eigen::Vector2d> curve;
+  for (double s = -kReach; s <= kReach; s += 0.02) {
+    const Eigen::Vector3d p = scene.holder_edge + s * along + kHolderBow * s * s * normal;
+    if (camera.WorldToCamera(p).z() <= 0.1) continue;
+    curve.push_back(camera.Project(p));
+  }
+  if (curve.size() < 2) return std::vector<double>(camera.width, -1.0);  // not in view: no holder
+  if (curve.front().x() > curve.back().x()) std::reverse(curve.begin(), curve.end());
+  std::vector<double> rows(camera.width);
+  std::size_t k = 0;
+  for (int x = 0; x < camera.width; ++x) {
+    while (k + 2 < curve.size() && curve[k + 1].x() < x) ++k;
+    const Eigen::Vector2d &a = curve[k], &b = curve[k + 1];
+    const double w = b.x() > a.x() ? std::clamp((x - a.x()) / (b.x() - a.x()), 0.0, 1.0) : 0.0;
+    rows[x] = a.y() + w * (b.y() - a.y());
+  }
+  return rows;
+}
+
+}  // namespace
+
+HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
+  const int width = camera.width, height = camera.height;
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const auto to_camera = [&](const Eigen::Vector3d& p) { return camera.WorldToCamera(p); };
+  const PixelRays ray(camera);
+
+  // The tether holder: glossy plastic above the fly, filling the image above its edge. Its sheen
+  // reflects the rig's lights into the cameras that see the fly obliquely or from the front; to
+  // those that see it from the side it is dark, as in the sample (grey 0.4-0.56 and 0.08-0.2).
+  // A faint bright line runs along the edge itself.
+  const Eigen::Vector3d up = scene.up, forward = scene.forward;
+  Eigen::Vector3d towards_camera = camera.Center() - scene.holder_edge;
+  towards_camera = (towards_camera - towards_camera.dot(up) * up).normalized();
+  const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
+  const double shine = std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
+  const double sheen = 0.42 * shine;
+  std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
+  // The rig's lights mirrored in the glossy plate: one to three long bright wedges along the
+  // edge, each tapering to its ends and streaked along its length, saturating at its core, as in
+  // the sample's oblique views; where they lie is the camera's (the lights do not move).
+  struct Highlight {
+    double centre, half_length;  // columns
+    double height, thickness;    // rows above the edge; half-thickness at the middle
+    double peak;
+  };
+  std::vector<Highlight> highlights;
+  cv::RNG lights(0x5eed + 7919 * static_cast<std::uint64_t>(camera.id));
+  for (int count = 1 + lights.uniform(0, 3), k = 0; k < count; ++k) {
+    highlights.push_back({lights.uniform(0.0, static_cast<double>(width)), lights.uniform(80.0, 300.0),
+                          lights.uniform(8.0, 60.0), lights.uniform(4.0, 28.0), lights.uniform(0.5, 1.3)});
+  }
+  const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
+  for (int y = 0; y < std::min(height, lowest); ++y) {
+    float* row = shade.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      const double above_edge = edge[x] - y;
+      if (above_edge <= 0.0) continue;
+      const double rim = std::exp(-std::pow((above_edge - 2.0) / 1.5, 2)) *
+                         std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
+      double highlight = 0.0;
+      for (const Highlight& h : highlights) {
+        const double along = (x - h.centre) / h.half_length;
+        if (std::abs(along) >= 1.0) continue;
+        const double taper = 1.0 - along * along;
+        const double across = (above_edge - h.height) / (h.thickness * taper + 0.5);
+        highlight += h.peak * taper * std::exp(-across * across);
+      }
+      highlight *= shine * (0.75 + 0.25 * ValueNoise(Eigen::Vector3d(x / 60.0, y / 6.0, 5.0 + camera.id)));
+      // Faint long reflections on the holder's underside, brightest near its edge.
+      const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
+                            std::exp(-above_edge / 35.0);
+      row[x] = static_cast<float>(
+          0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) +
+          0.25 * rim + 1.1 * highlight + 0.15 * streak);
+    }
+  }
+
+  const auto write = [&](int x, int y, double z, double value) {
+    float& d = depth.at<float>(y, x);
+    if (z < d) {
+      d = static_cast<float>(z);
+      shade.at<float>(y, x) = static_cast<float>(value);
+    }
+  };
+
+  // The ball: foam, a sphere whose radius the foam's grain roughens by up to kGrain, which
+  // makes its outline ragged; speckled, with sparse bright flecks and dark pits. (Its grain is a
+  // function of the surface point under the ray's closest approach, in world coordinates, so
+  // that the cameras see the same ball.)
+  {
+    constexpr double kGrain = 0.04;  // units of the calibration
+    const Eigen::Vector3d centre = to_camera(scene.ball_centre);
+    const double r = scene.ball_radius;
+    const cv::Rect box = Footprint(camera, centre, r + kGrain) & cv::Rect(0, 0, width, height);
+    const auto to_world = [&](const Eigen::Vector3d& p) {
+      return rotation.transpose() * (p - camera.translation);
+    };
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
+        const Eigen::Vector3d d = ray(x, y);
+        const Eigen::Vector3d closest = (d.dot(centre) / d.squaredNorm()) * d;
+        const Eigen::Vector3d off_axis = closest - centre;
+        const double miss = off_axis.norm();
+        if (miss > r + kGrain) continue;
+        const Eigen::Vector3d under = centre + off_axis * (r / std::max(miss, 1e-9));
+        const Eigen::Vector3d grain = to_world(under);
+        const double radius =
+            r + kGrain * (1.2 * ValueNoise(grain / 0.07) + 0.8 * ValueNoise(grain / 0.023) - 1.0);
+        if (miss > radius) continue;
+        const Eigen::Vector3d p = closest - std::sqrt(radius * radius - miss * miss) * d.normalized();
+        const Eigen::Vector3d n = (p - centre) / radius;
+        const Eigen::Vector3d world = to_world(p);
+        double value = 0.80 + 0.35 * (0.75 * ValueNoise(world / 0.035) + 0.25 * ValueNoise(world / 0.012));
+        const double fleck = ValueNoise(world / 0.015 + Eigen::Vector3d(17.0, 0.0, 0.0));
+        if (fleck > 0.8) value += 2.5 * (fleck - 0.8);
+        const double pit = ValueNoise(world / 0.02 + Eigen::Vector3d(0.0, 31.0, 0.0));
+        if (pit < 0.12) value *= 0.6 + 0.4 * pit / 0.12;
+        const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
+        write(x, y, p.z(), 0.80 * light * value);
+      }
+    }
+  }
+  // The fly shows in the holder where the holder is dark, to the side cameras; in the oblique and
+  // front ones the sheen outshines it.
+  return {edge, 0.7 * (1.0 - shine)};
+}
+
+// The fly mirrored in the holder's glossy underside: above the edge, each pixel takes the fly's
+// grey as far below the edge as it is above, dimmer further up, blurred by the gloss. In the
+// sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
+// the holder is otherwise dark.
+void ReflectFly(const HolderView& holder, RenderBuffers& b) {
+  const std::vector<double>& edge = holder.edge;
+  constexpr double kFadePx = 80.0;  // e-folding distance above the edge
+  constexpr int kGlossPx = 13;      // the blur of the reflection: twice a box this wide (sigma 5.3 px)
+  const int lowest =
+      std::min(b.shade.rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
+  if (lowest <= 0 || holder.reflectance <= 0.0) return;
+  b.reflection.create(lowest, b.shade.cols, CV_32FC1);
+  b.reflection.setTo(0.0f);
+  int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
+  for (int y = 0; y < lowest; ++y) {
+    float* row = b.reflection.ptr<float>(y);
+    for (int x = 0; x < b.shade.cols; ++x) {
+      const double above_edge = edge[x] - y;
+      if (above_edge <= 0.0) continue;
+      const int source = static_cast<int>(std::lround(edge[x] + above_edge));
+      if (source >= b.shade.rows || b.surface.at<std::int16_t>(source, x) < 0) continue;
+      row[x] = static_cast<float>(holder.reflectance * std::exp(-above_edge / kFadePx) *
+                                  b.shade.at<float>(source, x));
+      first = std::min(first, x), last = std::max(last, x);
+    }
+  }
+  if (last < 0) return;
+  // Blurred and added over those columns only, and as far as the blur spreads them.
+  const int margin = kGlossPx;
+  first = std::max(0, first - margin), last = std::min(b.shade.cols - 1, last + margin);
+  cv::Mat columns = b.reflection.colRange(first, last + 1);
+  for (int pass = 0; pass < 2; ++pass) cv::blur(columns, columns, cv::Size(kGlossPx, kGlossPx));
+  for (int y = 0; y < lowest; ++y) {
+    const float* r = b.reflection.ptr<float>(y);
+    float* s = b.shade.ptr<float>(y);
+    for (int x = first; x <= last; ++x)
+      if (edge[x] - y > 0.0) s[x] += r[x];
+  }
+}
+
+}  // namespace df3d::synth
