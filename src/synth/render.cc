@@ -266,10 +266,12 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
     b.limb.create(depth.rows, depth.cols, CV_32FC3);
     b.limb.setTo(kNoLimb);
   }
+  std::vector<int> touched;  // the pixels (y * cols + x) a limb wrote in b.limb
   for (std::size_t first = 0; first < capsules.size();) {
     std::size_t end = first + 1;
     while (end < capsules.size() && capsules[first].limb >= 0 && capsules[end].limb == capsules[first].limb)
       ++end;
+    touched.clear();
     for (std::size_t k = first; k < end; ++k) {
       ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
         const Eigen::Vector3d unit_d = ray(x, y).normalized();
@@ -281,21 +283,19 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
         const double opacity =
             capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
         cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
+        if (limb[0] <= 0.0f) touched.push_back(y * depth.cols + x);
         if (opacity > limb[0]) limb[0] = opacity, limb[1] = capsules[k].albedo * (0.62 + 0.38 * facing);
         limb[2] = std::min(limb[2], static_cast<float>(z));
       });
     }
     // Drawn over what is there, and b.limb reset where it was written.
-    for (std::size_t k = first; k < end; ++k) {
-      ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
-        cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
-        if (limb[0] <= 0.0f) return;
-        depth.at<float>(y, x) = limb[2];
-        surface.at<std::int16_t>(y, x) = static_cast<std::int16_t>(first_capsule + first);
-        float& s = shade.at<float>(y, x);
-        s = limb[0] * limb[1] + (1.0f - limb[0]) * s;
-        limb = kNoLimb;
-      });
+    for (const int i : touched) {
+      cv::Vec3f& limb = b.limb.at<cv::Vec3f>(i);
+      depth.at<float>(i) = limb[2];
+      surface.at<std::int16_t>(i) = static_cast<std::int16_t>(first_capsule + first);
+      float& s = shade.at<float>(i);
+      s = limb[0] * limb[1] + (1.0f - limb[0]) * s;
+      limb = kNoLimb;
     }
     first = end;
   }
