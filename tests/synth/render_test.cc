@@ -52,14 +52,19 @@ TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
   EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
 }
 
+// The scene of camera 1 without the fly, the ball and the holder: an empty background.
+Scene EmptyScene() {
+  Scene scene = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
+  scene.ball_radius = 0.0;
+  scene.holder_edge = scene.up * 1000.0;  // out of view
+  return scene;
+}
+
 // Two balls of the body seen by camera 1 over an empty background, without blur or noise: a large
 // one and, in front of it towards the camera, a small one whose outline lies over the large one.
 class SynthOutline : public ::testing::Test {
  protected:
-  SynthOutline() : camera_(TrueCameras(Fly().rig, 1).cameras[1]) {
-    scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
-    scene_.ball_radius = 0.0;
-    scene_.holder_edge = scene_.up * 1000.0;  // out of view
+  SynthOutline() : camera_(TrueCameras(Fly().rig, 1).cameras[1]), scene_(EmptyScene()) {
     towards_camera_ = camera_.Center().normalized();
   }
   Ellipsoid Ball(const Eigen::Vector3d& centre, double radius) const {
@@ -151,10 +156,7 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
 // blur or noise.
 class SynthLimb : public ::testing::Test {
  protected:
-  SynthLimb() : camera_(TrueCameras(Fly().rig, 1).cameras[1]) {
-    scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
-    scene_.ball_radius = 0.0;
-    scene_.holder_edge = scene_.up * 1000.0;  // out of view
+  SynthLimb() : camera_(TrueCameras(Fly().rig, 1).cameras[1]), scene_(EmptyScene()) {
     // Across the camera's view, level.
     across_ = camera_.Center().normalized().cross(scene_.up).normalized();
   }
