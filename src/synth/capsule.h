@@ -74,7 +74,10 @@ inline double RayCapsule::Intersect(const Eigen::Vector3d& d, Eigen::Vector3d* n
     const double qa = cos2_ - du * du;
     const double qb = cos2_ * (-a_.dot(d) - origin_y_ * du) + sine_ * du * reach_;
     const double h = qb * qb - qa * qc_;
-    if (h >= 0.0 && qa != 0.0) {
+    // A ray that never crosses the cone's surface misses the spheres inside it too (from a
+    // camera outside them).
+    if (h < 0.0) return -1.0;
+    if (qa != 0.0) {
       const double root = std::sqrt(h);
       const double t0 = (-qb - root) / qa, t1 = (-qb + root) / qa;
       const double near = std::min(t0, t1), far = std::max(t0, t1);
