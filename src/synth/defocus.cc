@@ -1,0 +1,202 @@
+#include "df3d/synth/defocus.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+namespace df3d::synth {
+namespace {
+
+constexpr int kSteps = 4;  // blur levels from in focus to the most defocus; between two, blended
+// Blurs at least this wide are computed at half resolution: what they leave is too smooth to
+// tell the difference.
+constexpr double kHalfResolutionSigma = 3.0;
+constexpr int kTile = 64;  // px: the region is blurred by tiles, each at the levels it needs
+
+double Step(const Lens& lens) { return lens.max_sigma / kSteps; }
+
+double LevelSigma(const Lens& lens, int k) {
+  const double defocus = Step(lens) * k;
+  return std::sqrt(lens.base_sigma * lens.base_sigma + defocus * defocus);
+}
+
+// A pixel of that defocus takes (1 - weight) of level `lower`'s blur and weight of the next's.
+struct Blend {
+  int lower;
+  float weight;
+};
+Blend BlendAt(float defocus, float step) {
+  const float position = defocus / step;
+  if (position >= static_cast<float>(kSteps)) return {kSteps, 0.0f};
+  const int lower = static_cast<int>(position);
+  return {lower, position - static_cast<float>(lower)};
+}
+
+// How far a defocused pixel's blur spreads over its neighbours' (3 sigma: beyond, a Gaussian's
+// tail adds under 0.5 % of the pixel's grey).
+int SpreadRadius(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
+
+// The reach of the Gaussian kernels used here.
+int GatherRadius(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
+
+cv::Mat Resized(cv::Mat& buffer, const cv::Rect& box, int type) {
+  if (buffer.cols < box.br().x || buffer.rows < box.br().y || buffer.type() != type)
+    buffer.create(std::max(buffer.rows, box.br().y), std::max(buffer.cols, box.br().x), type);
+  return buffer(box);
+}
+
+// `box` of `shade` blurred, into `out` (the box's size). The blur reads `shade` beyond the box.
+void BlurBox(const cv::Mat& shade, const cv::Rect& box, double sigma, DefocusBuffers& b, cv::Mat out) {
+  if (sigma <= 0.0) {
+    shade(box).copyTo(out);
+    return;
+  }
+  const int reach = GatherRadius(sigma);
+  if (sigma < kHalfResolutionSigma) {
+    cv::GaussianBlur(shade(box), out, cv::Size(2 * reach + 1, 2 * reach + 1), sigma);
+    return;
+  }
+  // At half resolution, on the image's even pixels (so that the background, blurred once, and
+  // the same pixels blurred again under the fly agree), over the box and as far as the blur reads.
+  const int x0 = std::max(0, box.x - reach) & ~1, y0 = std::max(0, box.y - reach) & ~1;
+  const int x1 = std::min(shade.cols, (box.br().x + reach + 1) & ~1);
+  const int y1 = std::min(shade.rows, (box.br().y + reach + 1) & ~1);
+  const cv::Rect grown(x0, y0, x1 - x0, y1 - y0);
+  cv::resize(shade(grown), b.half, cv::Size(grown.width / 2, grown.height / 2), 0, 0, cv::INTER_AREA);
+  // The halving and the interpolation back blur by about 1 px themselves.
+  const double half_sigma = std::sqrt(sigma * sigma - 1.0) / 2.0;
+  const int half_reach = GatherRadius(half_sigma);
+  cv::GaussianBlur(b.half, b.half, cv::Size(2 * half_reach + 1, 2 * half_reach + 1), half_sigma, 0.0,
+                   cv::BORDER_REPLICATE);
+  cv::resize(b.half, b.up, grown.size(), 0, 0, cv::INTER_LINEAR);
+  b.up(box - grown.tl()).copyTo(out);
+}
+
+}  // namespace
+
+int DefocusReach(const Lens& lens) {
+  return GatherRadius(LevelSigma(lens, kSteps)) + SpreadRadius(lens.max_sigma) + 2;
+}
+
+void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens, const cv::Rect& region,
+                    DefocusBuffers& b, cv::Mat& out) {
+  const cv::Rect image(0, 0, shade.cols, shade.rows);
+  const cv::Rect inner = region & image;
+  if (inner.empty()) return;
+  if (lens.sigma_per_unit <= 0.0 || lens.max_sigma <= 0.0) {
+    BlurBox(shade, inner, lens.base_sigma, b, out(inner));
+    return;
+  }
+  // Each pixel's own defocus, over the region and as far around it as the blur of its neighbours
+  // spreads into it. (The buffers are views of images that only grow, so that a render allocates
+  // nothing.) The half-resolution grid is the image's even pixels.
+  const int margin = SpreadRadius(lens.max_sigma) + 2;
+  const int x0 = std::max(0, inner.x - margin) & ~1, y0 = std::max(0, inner.y - margin) & ~1;
+  const cv::Rect around = cv::Rect(x0, y0, inner.br().x + margin - x0, inner.br().y + margin - y0) & image;
+  const cv::Rect local(0, 0, around.width, around.height);
+  const cv::Mat z = depth(around);
+  cv::Mat own = Resized(b.own, local, CV_32FC1), empty = Resized(b.empty, local, CV_8UC1);
+  cv::compare(z, std::numeric_limits<float>::max(), empty, cv::CMP_GT);                // +inf: nothing there
+  z.convertTo(own, CV_32FC1, lens.sigma_per_unit, -lens.sigma_per_unit * lens.focus);  // signed defocus
+  own.setTo(0.0f, empty);
+  cv::min(own, lens.max_sigma, own);
+  cv::max(own, -lens.max_sigma, own);
+  // What the pixels in front of and behind the focal plane spread over their neighbours, at half
+  // resolution: the most defocus of each 2 x 2 block (in front: negative).
+  const cv::Rect half_local(0, 0, (around.width + 1) / 2, (around.height + 1) / 2);
+  cv::Mat front = Resized(b.front, half_local, CV_32FC1), back = Resized(b.back, half_local, CV_32FC1),
+          mask = Resized(b.mask, half_local, CV_8UC1), dilated = Resized(b.dilated, half_local, CV_8UC1),
+          front_halo = Resized(b.front_halo, half_local, CV_32FC1),
+          back_halo = Resized(b.back_halo, half_local, CV_32FC1);
+  float most_front = 0.0f, most_back = 0.0f;
+  for (int y = 0; y < half_local.height; ++y) {
+    const float* rows[2] = {own.ptr<float>(2 * y), own.ptr<float>(std::min(2 * y + 1, around.height - 1))};
+    float *f = front.ptr<float>(y), *k = back.ptr<float>(y);
+    for (int x = 0; x < half_local.width; ++x) {
+      const int x1 = std::min(2 * x + 1, around.width - 1);
+      float lowest = 0.0f, highest = 0.0f;
+      for (const float* row : rows)
+        lowest = std::min({lowest, row[2 * x], row[x1]}), highest = std::max({highest, row[2 * x], row[x1]});
+      f[x] = -lowest, k[x] = highest;
+      most_front = std::max(most_front, f[x]), most_back = std::max(most_back, k[x]);
+    }
+  }
+  // By levels: the pixels of at least level k's defocus spread it as far as the next level's
+  // blur reaches (those in front of the focal plane over anything, those behind over empty
+  // pixels only, below).
+  front_halo.setTo(0.0f);
+  back_halo.setTo(0.0f);
+  for (int k = 1; k <= kSteps; ++k) {
+    const double level = Step(lens) * k;
+    const int radius = (SpreadRadius(Step(lens) * std::min(k + 1, kSteps)) + 1) / 2 + 1;
+    const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1));
+    for (const bool in_front : {true, false}) {
+      if ((in_front ? most_front : most_back) < level - 1e-6) continue;
+      cv::compare(in_front ? front : back, level - 1e-6, mask, cv::CMP_GE);
+      cv::dilate(mask, dilated, kernel);
+      (in_front ? front_halo : back_halo).setTo(level, dilated);  // levels ascend: the most reaching it
+    }
+  }
+  // The defocus each region pixel is blurred by: its own, or the most that spreads over it; and
+  // the levels each tile of the region needs. The region is blurred by tiles, each at those
+  // levels only; a row's consecutive tiles that need a level are blurred at it together.
+  const cv::Rect at(inner.x - around.x, inner.y - around.y, inner.width, inner.height);
+  cv::Mat defocus = Resized(b.spread, cv::Rect(0, 0, inner.width, inner.height), CV_32FC1);
+  const float step = static_cast<float>(Step(lens));
+  const int columns = (inner.width + kTile - 1) / kTile, rows = (inner.height + kTile - 1) / kTile;
+  b.tile_levels.assign(static_cast<std::size_t>(columns) * rows, {kSteps, 0});  // lowest, highest
+  for (int y = 0; y < inner.height; ++y) {
+    const int ly = at.y + y;
+    const float* o = own.ptr<float>(ly);
+    const std::uint8_t* e = empty.ptr<std::uint8_t>(ly);
+    const float *f = front_halo.ptr<float>(ly / 2), *k = back_halo.ptr<float>(ly / 2);
+    float* s = defocus.ptr<float>(y);
+    std::pair<int, int>* tiles = &b.tile_levels[static_cast<std::size_t>(y / kTile) * columns];
+    for (int x = 0; x < inner.width; ++x) {
+      const int lx = at.x + x;
+      s[x] = std::max({std::abs(o[lx]), f[lx / 2], e[lx] ? k[lx / 2] : 0.0f});
+      const Blend blend = BlendAt(s[x], step);
+      std::pair<int, int>& tile = tiles[x / kTile];
+      tile.first = std::min(tile.first, blend.lower);
+      tile.second = std::max(tile.second, blend.weight > 0.0f ? blend.lower + 1 : blend.lower);
+    }
+  }
+  // Each pixel blended from the blurs of the two levels about its defocus.
+  b.levels.resize(kSteps + 1);
+  for (int k = 0; k <= kSteps; ++k) {
+    Resized(b.levels[k], cv::Rect(0, 0, inner.width, inner.height), CV_32FC1);
+    for (int row = 0; row < rows; ++row) {
+      for (int first = 0; first < columns;) {
+        const auto needs = [&](int column) {
+          const std::pair<int, int>& tile = b.tile_levels[static_cast<std::size_t>(row) * columns + column];
+          return tile.first <= k && k <= tile.second;
+        };
+        if (!needs(first)) {
+          ++first;
+          continue;
+        }
+        int end = first + 1;
+        while (end < columns && needs(end)) ++end;
+        const cv::Rect box = cv::Rect(first * kTile, row * kTile, (end - first) * kTile, kTile) &
+                             cv::Rect(0, 0, inner.width, inner.height);
+        BlurBox(shade, box + inner.tl(), LevelSigma(lens, k), b, b.levels[k](box));
+        first = end;
+      }
+    }
+  }
+  for (int y = 0; y < inner.height; ++y) {
+    const float* s = defocus.ptr<float>(y);
+    float* o = out.ptr<float>(inner.y + y) + inner.x;
+    for (int x = 0; x < inner.width; ++x) {
+      const auto [k, w] = BlendAt(s[x], step);
+      float value = b.levels[k].at<float>(y, x);
+      if (w > 0.0f) value += w * (b.levels[k + 1].at<float>(y, x) - value);
+      o[x] = value;
+    }
+  }
+}
+
+}  // namespace df3d::synth
