@@ -158,13 +158,13 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
 // grey as far below the edge as it is above, dimmer further up, blurred by the gloss. In the
 // sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
 // the holder is otherwise dark.
-void ReflectFly(const HolderView& holder, RenderBuffers& b) {
+cv::Rect ReflectFly(const HolderView& holder, RenderBuffers& b) {
   const std::vector<double>& edge = holder.edge;
   constexpr double kFadePx = 80.0;  // e-folding distance above the edge
   constexpr int kGlossPx = 13;      // the blur of the reflection: twice a box this wide (sigma 5.3 px)
   const int lowest =
       std::min(b.shade.rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
-  if (lowest <= 0 || holder.reflectance <= 0.0) return;
+  if (lowest <= 0 || holder.reflectance <= 0.0) return {};
   b.reflection.create(lowest, b.shade.cols, CV_32FC1);
   b.reflection.setTo(0.0f);
   int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
@@ -180,7 +180,7 @@ void ReflectFly(const HolderView& holder, RenderBuffers& b) {
       first = std::min(first, x), last = std::max(last, x);
     }
   }
-  if (last < 0) return;
+  if (last < 0) return {};
   // Blurred and added over those columns only, and as far as the blur spreads them.
   const int margin = kGlossPx;
   first = std::max(0, first - margin), last = std::min(b.shade.cols - 1, last + margin);
@@ -192,6 +192,7 @@ void ReflectFly(const HolderView& holder, RenderBuffers& b) {
     for (int x = first; x <= last; ++x)
       if (edge[x] - y > 0.0) s[x] += r[x];
   }
+  return {first, 0, last - first + 1, lowest};
 }
 
 }  // namespace df3d::synth

@@ -15,6 +15,7 @@ namespace df3d::synth {
 HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth);
 
 // Adds the fly, as drawn in b.shade where b.surface holds a part of it, mirrored in the holder.
-void ReflectFly(const HolderView& holder, RenderBuffers& b);
+// Returns the box it drew in (empty when none).
+cv::Rect ReflectFly(const HolderView& holder, RenderBuffers& b);
 
 }  // namespace df3d::synth

@@ -20,6 +20,9 @@ constexpr float kBackground = 0.0f;  // the recordings' background is black
 // How far a body surface must face the camera to hide what is behind it (|cos| of the angle
 // between its normal and the ray); nearer its outline it is translucent.
 constexpr double kSoftOutline = 0.35;
+// The sensor's noise is drawn once per camera, over the image and this many more rows and
+// columns; each view takes a window of it (4,096 places: drawing it anew cost a tenth of a render).
+constexpr int kNoiseShifts = 64;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
 
@@ -132,8 +135,9 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
 
 // Blends a wing over what lies behind it: a faint, even membrane with a few dark veins along it
 // and a darker rim, hiding nothing and leaving the depth as it is.
-void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& sheet, cv::Mat& shade,
-              const cv::Mat& depth) {
+// Returns the box it may have drawn in.
+cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& sheet,
+                  cv::Mat& shade, const cv::Mat& depth) {
   constexpr double kOpacity = 0.18;
   const CamEllipsoid wing = InCamera(camera, rotation, sheet);
   const cv::Rect box = EllipsoidFootprint(camera, sheet, wing);
@@ -153,13 +157,15 @@ void DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellip
     float& s = shade.at<float>(y, x);
     s = static_cast<float>((1.0 - kOpacity) * s + kOpacity * value);
   });
+  return box;
 }
 
 // Draws the fly over what is there: the nearest of the body's ellipsoids at each pixel (in `b`:
 // `surface`, the primitive's index, ellipsoids then capsules, -1 for none; `ray_length`, the
 // ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
 // texture is computed once per pixel, then the legs over it, then the hair and the wings.
-void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, RenderBuffers& b) {
+// Returns a box that holds every pixel it drew.
+cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, RenderBuffers& b) {
   cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface, &ray_length = b.ray_length;
   const PixelRays ray(camera);
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
@@ -299,16 +305,40 @@ void DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d
     }
     first = end;
   }
+  cv::Rect drawn;
+  for (const cv::Rect& box : ellipsoid_boxes) drawn |= box;
+  for (const cv::Rect& box : capsule_boxes) drawn |= box;
   for (const Capsule& bristle : fly.bristles) {
     const CamCapsule hair = InCamera(camera, bristle);
-    ForEachPixel(CapsuleSilhouette(camera, hair.shape.a(), hair.shape.b(), hair.shape.radius_a()),
-                 CapsuleFootprint(camera, hair), [&](int x, int y) {
+    const cv::Rect box = CapsuleFootprint(camera, hair);
+    drawn |= box;
+    ForEachPixel(CapsuleSilhouette(camera, hair.shape.a(), hair.shape.b(), hair.shape.radius_a()), box,
+                 [&](int x, int y) {
                    const Eigen::Vector3d unit_d = ray(x, y).normalized();
                    const double t = hair.shape.Intersect(unit_d, nullptr);
                    if (t > 0.0 && t * unit_d.z() < depth.at<float>(y, x)) shade.at<float>(y, x) = hair.albedo;
                  });
   }
-  for (const Ellipsoid& wing : fly.wings) DrawWing(camera, rotation, wing, shade, depth);
+  for (const Ellipsoid& wing : fly.wings) drawn |= DrawWing(camera, rotation, wing, shade, depth);
+  return drawn & cv::Rect(0, 0, depth.cols, depth.rows);
+}
+
+// The depth a camera is focused at: where its ray through the thorax's centre meets the nearest
+// of the body's ellipsoids (the thorax's centre itself when none is there).
+double FocusDepth(const Camera& camera, const FlyGeometry& fly) {
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const auto thorax = std::find_if(fly.ellipsoids.begin(), fly.ellipsoids.end(),
+                                   [](const Ellipsoid& e) { return e.part == Part::kThorax; });
+  if (thorax == fly.ellipsoids.end()) return 0.0;
+  const Eigen::Vector3d centre = camera.WorldToCamera(thorax->centre);
+  const Eigen::Vector3d d = centre / centre.z();
+  double depth = centre.z();
+  for (const Ellipsoid& e : fly.ellipsoids) {
+    Eigen::Vector3d unit;
+    const double t = IntersectEllipsoid(InCamera(camera, rotation, e), d, &unit);
+    if (t > 0.0) depth = std::min(depth, t * d.z());
+  }
+  return depth;
 }
 
 }  // namespace
@@ -319,23 +349,37 @@ CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const R
   background_depth_ =
       cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
   holder_ = DrawBackground(camera_, scene, background_shade_, background_depth_);
+  lens_ = {FocusDepth(camera_, scene.fly), options.defocus_px_per_unit, options.max_defocus_px,
+           options.blur_sigma_px};
+  noise_.create(camera.height + kNoiseShifts, camera.width + kNoiseShifts, CV_32FC1);
+  cv::RNG(0x6e015e + static_cast<std::uint64_t>(camera.id))
+      .fill(noise_, cv::RNG::NORMAL, 0.0, options.noise_sigma / 255.0);
+  background_blurred_.create(background_shade_.size(), CV_32FC1);
+  DefocusBuffers buffers;
+  BlurOutOfFocus(background_shade_, background_depth_, lens_, cv::Rect(0, 0, camera.width, camera.height),
+                 buffers, background_blurred_);
 }
 
 View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const {
   RenderBuffers& b = *buffers;
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
-  DrawFly(camera_, fly, up_, b);
-  ReflectFly(holder_, b);
-  if (options_.blur_sigma_px > 0.0) {
-    cv::GaussianBlur(b.shade, b.blurred, cv::Size(0, 0), options_.blur_sigma_px);
-  } else {
-    b.shade.copyTo(b.blurred);
+  cv::Rect changed = DrawFly(camera_, fly, up_, b);
+  changed |= ReflectFly(holder_, b);  // after the fly, which it mirrors
+  // Blurred as the lens images it where the fly changed the background, and as far around as
+  // that blur reaches; elsewhere the background's blur holds.
+  background_blurred_.copyTo(b.blurred);
+  if (!changed.empty()) {
+    const int reach = DefocusReach(lens_);
+    BlurOutOfFocus(
+        b.shade, b.depth, lens_,
+        cv::Rect(changed.x - reach, changed.y - reach, changed.width + 2 * reach, changed.height + 2 * reach),
+        b.defocus, b.blurred);
   }
-  b.noise.create(b.shade.rows, b.shade.cols, CV_32FC1);
+  // The sensor's noise: a window of the camera's noise image, at a place the seed picks.
   cv::RNG rng(seed * 0x9E3779B97F4A7C15ULL + 1);
-  rng.fill(b.noise, cv::RNG::NORMAL, 0.0, options_.noise_sigma / 255.0);
-  cv::add(b.blurred, b.noise, b.blurred);
+  const int dx = rng.uniform(0, kNoiseShifts), dy = rng.uniform(0, kNoiseShifts);
+  cv::add(b.blurred, noise_(cv::Rect(dx, dy, b.blurred.cols, b.blurred.rows)), b.blurred);
   b.blurred.convertTo(b.image, CV_8UC1, 255.0);
   return {b.image, b.depth};
 }

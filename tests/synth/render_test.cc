@@ -74,7 +74,7 @@ class SynthOutline : public ::testing::Test {
     scene_.fly.ellipsoids = balls;
     RenderBuffers buffers;
     const View view =
-        CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0}).Render(scene_.fly, 0, &buffers);
+        CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0, 0.0}).Render(scene_.fly, 0, &buffers);
     return {view.image.clone(), view.depth.clone()};
   }
   // The mean grey of `image` over the pixels between fractions `inner` and `outer` of the
@@ -163,7 +163,7 @@ class SynthLimb : public ::testing::Test {
   cv::Mat Render(const std::vector<Capsule>& segments) {
     scene_.fly.capsules = segments;
     RenderBuffers buffers;
-    return CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0})
+    return CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0, 0.0})
         .Render(scene_.fly, 0, &buffers)
         .image.clone();
   }

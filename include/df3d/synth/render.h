@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "df3d/geometry/camera.h"
+#include "df3d/synth/defocus.h"
 #include "df3d/synth/scene.h"
 
 namespace df3d::synth {
@@ -18,6 +19,12 @@ struct RenderOptions {
   double blur_sigma_px = 1.5;
   // Sensor noise, grey levels (0: none).
   double noise_sigma = 3.0;
+  // Depth of field: the Gaussian blur added per unit of depth (the calibration's units) in front
+  // of or behind the plane a camera is focused on, px (0: all in focus). Each camera is focused
+  // where its ray through the thorax's centre meets the fly as the scene holds it.
+  double defocus_px_per_unit = 3.0;
+  // The most defocus, px.
+  double max_defocus_px = 6.0;
 };
 
 struct View {
@@ -28,10 +35,11 @@ struct View {
 
 // Images a render works in, kept between renders so that their memory is reused.
 struct RenderBuffers {
-  cv::Mat shade, depth, surface, ray_length, blurred, noise, image;
+  cv::Mat shade, depth, surface, ray_length, blurred, image;
   cv::Mat layers;      // how many of the body's ellipsoids each pixel's ray meets
   cv::Mat limb;        // a limb's most opaque segment per pixel: opacity, grey, depth
   cv::Mat reflection;  // the fly mirrored in the holder, over the rows above the holder's edge
+  DefocusBuffers defocus;
 };
 
 // The tether holder as a camera sees it.
@@ -56,8 +64,11 @@ class CameraRenderer {
   Camera camera_;
   Eigen::Vector3d up_;
   RenderOptions options_;
+  Lens lens_;
   cv::Mat background_shade_;
   cv::Mat background_depth_;
+  cv::Mat background_blurred_;  // the background as the lens images it
+  cv::Mat noise_;               // the sensor's noise, a little larger than the image
   HolderView holder_;
 };
 
