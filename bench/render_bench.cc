@@ -1,7 +1,8 @@
 // Where the synthetic renderer's time goes, per image: the fly drawn over the background (ray
-// casting and shading: a render less the render of an empty fly), the rest of a render (the
-// background copied, blur, sensor noise, 8-bit conversion), and JPEG encoding as `df3d synth`
-// writes it. One thread; each figure is the minimum over the rounds of the mean over the
+// casting and shading, and the blur of the box it changed: a render less the render of an empty
+// fly), of which the lenses' depth of field (a render less one with all in focus), the rest of a
+// render (the background copied, sensor noise, 8-bit conversion), and JPEG encoding as `df3d
+// synth` writes it. One thread; each figure is the minimum over the rounds of the mean over the
 // frames, so that a busy shared machine inflates it least.
 //
 //   df3d_render_bench [FRAMES [ROUNDS [SEED]]]
@@ -43,18 +44,22 @@ int main(int argc, char** argv) {
   std::vector<synth::Scene> scenes;
   for (const synth::FlyPose& pose : poses) scenes.push_back(synth::MakeScene(fly.Geometry(pose), fly, body));
 
-  std::printf("%-8s %12s %12s %12s %12s\n", "camera", "fly ms", "rest ms", "jpeg ms", "total ms");
+  std::printf("%-8s %12s %12s %12s %12s %12s\n", "camera", "fly ms", "defocus ms", "rest ms", "jpeg ms",
+              "total ms");
   const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, synth::SynthOptions{}.jpeg_quality};
   double sum_total = 0.0;
   for (const Camera& camera : cameras.cameras) {
     synth::CameraRenderer renderer(camera, still, {});
+    synth::RenderOptions in_focus;
+    in_focus.defocus_px_per_unit = 0.0;
+    const synth::CameraRenderer flat(camera, still, in_focus);
     const synth::FlyGeometry nothing;
     synth::RenderBuffers buffers;
     std::vector<uchar> encoded;
     double best_empty = std::numeric_limits<double>::infinity(), best_all = best_empty,
-           best_jpeg = best_empty;
+           best_jpeg = best_empty, best_flat = best_empty;
     for (int r = 0; r < rounds; ++r) {
-      Clock::duration empty_time{}, all_time{}, jpeg_time{};
+      Clock::duration empty_time{}, all_time{}, jpeg_time{}, flat_time{};
       for (int f = 0; f < frames; ++f) {
         const auto t0 = Clock::now();
         renderer.Render(nothing, f, &buffers);
@@ -63,6 +68,8 @@ int main(int argc, char** argv) {
         const auto t2 = Clock::now();
         cv::imencode(".jpg", view.image, encoded, jpeg);
         const auto t3 = Clock::now();
+        flat.Render(scenes[f].fly, f, &buffers);
+        flat_time += Clock::now() - t3;
         empty_time += t1 - t0;
         all_time += t2 - t1;
         jpeg_time += t3 - t2;
@@ -70,10 +77,11 @@ int main(int argc, char** argv) {
       best_empty = std::min(best_empty, Ms(empty_time) / frames);
       best_all = std::min(best_all, Ms(all_time) / frames);
       best_jpeg = std::min(best_jpeg, Ms(jpeg_time) / frames);
+      best_flat = std::min(best_flat, Ms(flat_time) / frames);
     }
     const double fly_ms = std::max(0.0, best_all - best_empty);
-    std::printf("%-8d %12.2f %12.2f %12.2f %12.2f\n", camera.id, fly_ms, best_empty, best_jpeg,
-                best_all + best_jpeg);
+    std::printf("%-8d %12.2f %12.2f %12.2f %12.2f %12.2f\n", camera.id, fly_ms,
+                std::max(0.0, best_all - best_flat), best_empty, best_jpeg, best_all + best_jpeg);
     sum_total += best_all + best_jpeg;
   }
   const double per_image = sum_total / static_cast<double>(cameras.cameras.size());

@@ -64,14 +64,17 @@ void BlurBox(const cv::Mat& shade, const cv::Rect& box, double sigma, DefocusBuf
   const int x1 = std::min(shade.cols, (box.br().x + reach + 1) & ~1);
   const int y1 = std::min(shade.rows, (box.br().y + reach + 1) & ~1);
   const cv::Rect grown(x0, y0, x1 - x0, y1 - y0);
-  cv::resize(shade(grown), b.half, cv::Size(grown.width / 2, grown.height / 2), 0, 0, cv::INTER_AREA);
+  cv::Mat half = Resized(b.half, cv::Rect(0, 0, grown.width / 2, grown.height / 2), CV_32FC1);
+  cv::Mat up = Resized(b.up, cv::Rect(cv::Point(0, 0), grown.size()), CV_32FC1);
+  cv::resize(shade(grown), half, half.size(), 0, 0, cv::INTER_AREA);
   // The halving and the interpolation back blur by about 1 px themselves.
   const double half_sigma = std::sqrt(sigma * sigma - 1.0) / 2.0;
   const int half_reach = GatherRadius(half_sigma);
-  cv::GaussianBlur(b.half, b.half, cv::Size(2 * half_reach + 1, 2 * half_reach + 1), half_sigma, 0.0,
-                   cv::BORDER_REPLICATE);
-  cv::resize(b.half, b.up, grown.size(), 0, 0, cv::INTER_LINEAR);
-  b.up(box - grown.tl()).copyTo(out);
+  // (Isolated: the buffer beyond the view holds what an earlier call left.)
+  cv::GaussianBlur(half, half, cv::Size(2 * half_reach + 1, 2 * half_reach + 1), half_sigma, 0.0,
+                   cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
+  cv::resize(half, up, up.size(), 0, 0, cv::INTER_LINEAR);
+  up(box - grown.tl()).copyTo(out);
 }
 
 }  // namespace

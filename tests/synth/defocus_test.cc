@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
+#include <utility>
 
 namespace df3d::synth {
 namespace {
@@ -27,8 +28,7 @@ struct Scene2D {
   }
 };
 
-cv::Mat Blur(const Scene2D& scene, const Lens& lens, const cv::Rect& region) {
-  DefocusBuffers buffers;
+cv::Mat Blur(const Scene2D& scene, const Lens& lens, const cv::Rect& region, DefocusBuffers&& buffers = {}) {
   cv::Mat out(kHeight, kWidth, CV_32FC1, cv::Scalar(-1.0f));
   BlurOutOfFocus(scene.shade, scene.depth, lens, region, buffers, out);
   return out;
@@ -131,6 +131,24 @@ TEST(SynthDefocus, ARegionIsBlurredAsTheWholeImageIsAndNothingOutsideIsWritten) 
         ASSERT_EQ(part.at<float>(y, x), -1.0f) << x << ", " << y;
     }
   }
+}
+
+TEST(SynthDefocus, BuffersLeftByAnotherImageChangeNothing) {
+  // The buffers keep what an earlier call left beyond the part they now use; none of it may
+  // leak into the result (OpenCV's filters read beyond a view unless told not to).
+  Scene2D busy;
+  busy.shade.setTo(0.9f);
+  busy.depth.setTo(4.0f);  // everything far in front of the plane: every mask set
+  Scene2D scene;
+  scene.Bar(70, 3, 12.5f);
+  scene.Bar(100, 4, 10.0f);
+  const Lens lens = TestLens();
+  const cv::Rect region(60, 30, 60, 40);
+  DefocusBuffers used;
+  cv::Mat scratch(kHeight, kWidth, CV_32FC1);
+  BlurOutOfFocus(busy.shade, busy.depth, lens, cv::Rect(0, 0, kWidth, kHeight), used, scratch);
+  const cv::Mat fresh = Blur(scene, lens, region), reused = Blur(scene, lens, region, std::move(used));
+  EXPECT_EQ(cv::norm(fresh, reused, cv::NORM_INF), 0.0);
 }
 
 TEST(SynthDefocus, ReachBoundsHowFarAChangeIsFelt) {
