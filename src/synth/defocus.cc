@@ -150,22 +150,32 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   cv::Mat defocus = Resized(b.spread, cv::Rect(0, 0, inner.width, inner.height), CV_32FC1);
   const float step = static_cast<float>(Step(lens));
   const int columns = (inner.width + kTile - 1) / kTile, rows = (inner.height + kTile - 1) / kTile;
-  b.tile_levels.assign(static_cast<std::size_t>(columns) * rows, {kSteps, 0});  // lowest, highest
+  // (The levels grow with the defocus: a tile's lowest is its least defocus's, its highest its
+  // most's.)
+  b.tile_defocus.assign(static_cast<std::size_t>(columns) * rows,
+                        {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()});
   for (int y = 0; y < inner.height; ++y) {
     const int ly = at.y + y;
-    const float* o = own.ptr<float>(ly);
-    const std::uint8_t* e = empty.ptr<std::uint8_t>(ly);
+    const float* o = own.ptr<float>(ly) + at.x;
+    const std::uint8_t* e = empty.ptr<std::uint8_t>(ly) + at.x;
     const float *f = front_halo.ptr<float>(ly / 2), *k = back_halo.ptr<float>(ly / 2);
     float* s = defocus.ptr<float>(y);
-    std::pair<int, int>* tiles = &b.tile_levels[static_cast<std::size_t>(y / kTile) * columns];
     for (int x = 0; x < inner.width; ++x) {
-      const int lx = at.x + x;
-      s[x] = std::max({std::abs(o[lx]), f[lx / 2], e[lx] ? k[lx / 2] : 0.0f});
-      const Blend blend = BlendAt(s[x], step);
-      std::pair<int, int>& tile = tiles[x / kTile];
-      tile.first = std::min(tile.first, blend.lower);
-      tile.second = std::max(tile.second, blend.weight > 0.0f ? blend.lower + 1 : blend.lower);
+      const int hx = (at.x + x) / 2;
+      s[x] = std::max({std::abs(o[x]), f[hx], e[x] ? k[hx] : 0.0f});
     }
+    std::pair<float, float>* tiles = &b.tile_defocus[static_cast<std::size_t>(y / kTile) * columns];
+    for (int column = 0; column < columns; ++column) {
+      const auto [least, most] =
+          std::minmax_element(s + column * kTile, s + std::min(inner.width, (column + 1) * kTile));
+      tiles[column] = {std::min(tiles[column].first, *least), std::max(tiles[column].second, *most)};
+    }
+  }
+  b.tile_levels.resize(b.tile_defocus.size());
+  for (std::size_t i = 0; i < b.tile_defocus.size(); ++i) {
+    const Blend most = BlendAt(b.tile_defocus[i].second, step);
+    b.tile_levels[i] = {BlendAt(b.tile_defocus[i].first, step).lower,
+                        most.weight > 0.0f ? most.lower + 1 : most.lower};
   }
   // Each pixel blended from the blurs of the two levels about its defocus.
   b.levels.resize(kSteps + 1);
@@ -193,11 +203,12 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   for (int y = 0; y < inner.height; ++y) {
     const float* s = defocus.ptr<float>(y);
     float* o = out.ptr<float>(inner.y + y) + inner.x;
+    const float* levels[kSteps + 1];
+    for (int k = 0; k <= kSteps; ++k) levels[k] = b.levels[k].ptr<float>(y);
     for (int x = 0; x < inner.width; ++x) {
       const auto [k, w] = BlendAt(s[x], step);
-      float value = b.levels[k].at<float>(y, x);
-      if (w > 0.0f) value += w * (b.levels[k + 1].at<float>(y, x) - value);
-      o[x] = value;
+      const float value = levels[k][x];
+      o[x] = w > 0.0f ? value + w * (levels[k + 1][x] - value) : value;
     }
   }
 }

@@ -20,8 +20,9 @@ struct Lens {
 // Images BlurOutOfFocus works in, kept between calls so that their memory is reused.
 struct DefocusBuffers {
   cv::Mat own, empty, front, back, mask, dilated, front_halo, back_halo, spread, half, up;
-  std::vector<cv::Mat> levels;                   // the region blurred at each level of defocus
-  std::vector<std::pair<int, int>> tile_levels;  // per tile of the region, the levels it needs
+  std::vector<cv::Mat> levels;                        // the region blurred at each level of defocus
+  std::vector<std::pair<float, float>> tile_defocus;  // per tile of the region, its least and most defocus
+  std::vector<std::pair<int, int>> tile_levels;       // and the levels it needs
 };
 
 // Writes into `out` (the size of `shade`, CV_32FC1), at the pixels of `region` only, `shade` as
