@@ -92,55 +92,74 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
     BlurBox(shade, inner, lens.base_sigma, b, out(inner));
     return;
   }
-  // Each pixel's own defocus, over the region and as far around it as the blur of its neighbours
-  // spreads into it. (The buffers are views of images that only grow, so that a render allocates
-  // nothing.) The half-resolution grid is the image's even pixels.
+  // Each pixel's own defocus (signed: in front of the plane, negative), over the region and as
+  // far around it as the blur of its neighbours spreads into it. (The buffers are views of
+  // images that only grow, so that a render allocates nothing.)
   const int margin = SpreadRadius(lens.max_sigma) + 2;
   const int x0 = std::max(0, inner.x - margin) & ~1, y0 = std::max(0, inner.y - margin) & ~1;
   const cv::Rect around = cv::Rect(x0, y0, inner.br().x + margin - x0, inner.br().y + margin - y0) & image;
   const cv::Rect local(0, 0, around.width, around.height);
   const cv::Mat z = depth(around);
   cv::Mat own = Resized(b.own, local, CV_32FC1), empty = Resized(b.empty, local, CV_8UC1);
-  cv::compare(z, std::numeric_limits<float>::max(), empty, cv::CMP_GT);                // +inf: nothing there
-  z.convertTo(own, CV_32FC1, lens.sigma_per_unit, -lens.sigma_per_unit * lens.focus);  // signed defocus
-  own.setTo(0.0f, empty);
-  cv::min(own, lens.max_sigma, own);
-  cv::max(own, -lens.max_sigma, own);
-  // What the pixels in front of and behind the focal plane spread over their neighbours, at half
-  // resolution: the most defocus of each 2 x 2 block (in front: negative).
+  const float scale = static_cast<float>(lens.sigma_per_unit);
+  const float offset = static_cast<float>(-lens.sigma_per_unit * lens.focus);
+  const float limit = static_cast<float>(lens.max_sigma);
+  for (int y = 0; y < around.height; ++y) {
+    const float* d = z.ptr<float>(y);
+    float* o = own.ptr<float>(y);
+    std::uint8_t* e = empty.ptr<std::uint8_t>(y);
+    for (int x = 0; x < around.width; ++x) {
+      const bool nothing = d[x] > std::numeric_limits<float>::max();  // +inf
+      e[x] = nothing ? 255 : 0;
+      o[x] = nothing ? 0.0f : std::clamp(d[x] * scale + offset, -limit, limit);
+    }
+  }
+  // The levels each 2 x 2 block's most defocus in front of and behind the plane reaches, at half
+  // resolution (the image's even pixels).
   const cv::Rect half_local(0, 0, (around.width + 1) / 2, (around.height + 1) / 2);
-  cv::Mat front = Resized(b.front, half_local, CV_32FC1), back = Resized(b.back, half_local, CV_32FC1),
-          mask = Resized(b.mask, half_local, CV_8UC1), dilated = Resized(b.dilated, half_local, CV_8UC1),
-          front_halo = Resized(b.front_halo, half_local, CV_32FC1),
-          back_halo = Resized(b.back_halo, half_local, CV_32FC1);
-  float most_front = 0.0f, most_back = 0.0f;
+  cv::Mat reached[2] = {Resized(b.front, half_local, CV_8UC1), Resized(b.back, half_local, CV_8UC1)};
+  cv::Mat halo[2] = {Resized(b.front_halo, half_local, CV_8UC1), Resized(b.back_halo, half_local, CV_8UC1)};
+  cv::Mat mask = Resized(b.mask, half_local, CV_8UC1), dilated = Resized(b.dilated, half_local, CV_8UC1);
+  float level_sigma[kSteps + 1], threshold[kSteps + 1];  // a level's defocus; the least that reaches it
+  for (int k = 0; k <= kSteps; ++k) {
+    level_sigma[k] = static_cast<float>(Step(lens) * k);
+    threshold[k] = static_cast<float>(Step(lens) * k - 1e-6);
+  }
+  const auto level_of = [&](float defocus) {
+    std::uint8_t k = 0;
+    while (k < kSteps && defocus >= threshold[k + 1]) ++k;
+    return k;
+  };
+  int highest_level[2] = {0, 0};
   for (int y = 0; y < half_local.height; ++y) {
     const float* rows[2] = {own.ptr<float>(2 * y), own.ptr<float>(std::min(2 * y + 1, around.height - 1))};
-    float *f = front.ptr<float>(y), *k = back.ptr<float>(y);
+    std::uint8_t *f = reached[0].ptr<std::uint8_t>(y), *k = reached[1].ptr<std::uint8_t>(y);
     for (int x = 0; x < half_local.width; ++x) {
       const int x1 = std::min(2 * x + 1, around.width - 1);
       float lowest = 0.0f, highest = 0.0f;
       for (const float* row : rows)
         lowest = std::min({lowest, row[2 * x], row[x1]}), highest = std::max({highest, row[2 * x], row[x1]});
-      f[x] = -lowest, k[x] = highest;
-      most_front = std::max(most_front, f[x]), most_back = std::max(most_back, k[x]);
+      f[x] = level_of(-lowest), k[x] = level_of(highest);
+      highest_level[0] = std::max<int>(highest_level[0], f[x]);
+      highest_level[1] = std::max<int>(highest_level[1], k[x]);
     }
   }
-  // By levels: the pixels of at least level k's defocus spread it as far as the next level's
-  // blur reaches (those in front of the focal plane over anything, those behind over empty
-  // pixels only, below).
-  front_halo.setTo(0.0f);
-  back_halo.setTo(0.0f);
-  for (int k = 1; k <= kSteps; ++k) {
-    const double level = Step(lens) * k;
-    const int radius = (SpreadRadius(Step(lens) * std::min(k + 1, kSteps)) + 1) / 2 + 1;
-    const cv::Mat kernel =
-        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1));
-    for (const bool in_front : {true, false}) {
-      if ((in_front ? most_front : most_back) < level - 1e-6) continue;
-      cv::compare(in_front ? front : back, level - 1e-6, mask, cv::CMP_GE);
+  // By levels: the blocks of at least level k spread it as far as the next level's blur reaches
+  // (those in front of the focal plane over anything, those behind over empty pixels only,
+  // below). The last two levels reach as far: they are spread together, each block its own.
+  static_assert(kSteps >= 2);
+  for (const int side : {0, 1}) {
+    halo[side].setTo(0);
+    for (int k = 1; k < kSteps && k <= highest_level[side]; ++k) {
+      const int radius = (SpreadRadius(Step(lens) * std::min(k + 1, kSteps)) + 1) / 2 + 1;
+      const cv::Mat kernel =
+          cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1));
+      if (k == kSteps - 1)
+        cv::threshold(reached[side], mask, k - 1, 0, cv::THRESH_TOZERO);  // level k or more: its own
+      else
+        cv::threshold(reached[side], mask, k - 1, k, cv::THRESH_BINARY);  // level k or more: k
       cv::dilate(mask, dilated, kernel);
-      (in_front ? front_halo : back_halo).setTo(level, dilated);  // levels ascend: the most reaching it
+      cv::max(halo[side], dilated, halo[side]);
     }
   }
   // The defocus each region pixel is blurred by: its own, or the most that spreads over it; and
@@ -158,11 +177,11 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
     const int ly = at.y + y;
     const float* o = own.ptr<float>(ly) + at.x;
     const std::uint8_t* e = empty.ptr<std::uint8_t>(ly) + at.x;
-    const float *f = front_halo.ptr<float>(ly / 2), *k = back_halo.ptr<float>(ly / 2);
+    const std::uint8_t *f = halo[0].ptr<std::uint8_t>(ly / 2), *k = halo[1].ptr<std::uint8_t>(ly / 2);
     float* s = defocus.ptr<float>(y);
     for (int x = 0; x < inner.width; ++x) {
       const int hx = (at.x + x) / 2;
-      s[x] = std::max({std::abs(o[x]), f[hx], e[x] ? k[hx] : 0.0f});
+      s[x] = std::max({std::abs(o[x]), level_sigma[f[hx]], e[x] ? level_sigma[k[hx]] : 0.0f});
     }
     std::pair<float, float>* tiles = &b.tile_defocus[static_cast<std::size_t>(y / kTile) * columns];
     for (int column = 0; column < columns; ++column) {

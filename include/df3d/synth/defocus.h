@@ -19,8 +19,9 @@ struct Lens {
 
 // Images BlurOutOfFocus works in, kept between calls so that their memory is reused.
 struct DefocusBuffers {
-  cv::Mat own, empty, front, back, mask, dilated, front_halo, back_halo, spread, half, up;
-  std::vector<cv::Mat> levels;                        // the region blurred at each level of defocus
+  cv::Mat own, empty, spread, half, up;
+  cv::Mat front, back, mask, dilated, front_halo, back_halo;  // at half resolution, levels of defocus
+  std::vector<cv::Mat> levels;                                // the region blurred at each level of defocus
   std::vector<std::pair<float, float>> tile_defocus;  // per tile of the region, its least and most defocus
   std::vector<std::pair<int, int>> tile_levels;       // and the levels it needs
 };
