@@ -120,14 +120,14 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   cv::Mat reached[2] = {Resized(b.front, half_local, CV_8UC1), Resized(b.back, half_local, CV_8UC1)};
   cv::Mat halo[2] = {Resized(b.front_halo, half_local, CV_8UC1), Resized(b.back_halo, half_local, CV_8UC1)};
   cv::Mat mask = Resized(b.mask, half_local, CV_8UC1), dilated = Resized(b.dilated, half_local, CV_8UC1);
-  float level_sigma[kSteps + 1], threshold[kSteps + 1];  // a level's defocus; the least that reaches it
+  float level_sigma[kSteps + 1], least_of_level[kSteps + 1];  // a level's defocus; the least that reaches it
   for (int k = 0; k <= kSteps; ++k) {
     level_sigma[k] = static_cast<float>(Step(lens) * k);
-    threshold[k] = static_cast<float>(Step(lens) * k - 1e-6);
+    least_of_level[k] = static_cast<float>(Step(lens) * k - 1e-6);
   }
   const auto level_of = [&](float defocus) {
     std::uint8_t k = 0;
-    while (k < kSteps && defocus >= threshold[k + 1]) ++k;
+    while (k < kSteps && defocus >= least_of_level[k + 1]) ++k;
     return k;
   };
   int highest_level[2] = {0, 0};
@@ -158,7 +158,9 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
         cv::threshold(reached[side], mask, k - 1, 0, cv::THRESH_TOZERO);  // level k or more: its own
       else
         cv::threshold(reached[side], mask, k - 1, k, cv::THRESH_BINARY);  // level k or more: k
-      cv::dilate(mask, dilated, kernel);
+      // (Isolated: the buffer beyond the view holds what an earlier call left.)
+      cv::dilate(mask, dilated, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED,
+                 cv::Scalar(0));
       cv::max(halo[side], dilated, halo[side]);
     }
   }
