@@ -34,12 +34,9 @@ Blend BlendAt(float defocus, float step) {
   return {lower, position - static_cast<float>(lower)};
 }
 
-// How far a defocused pixel's blur spreads over its neighbours' (3 sigma: beyond, a Gaussian's
-// tail adds under 0.5 % of the pixel's grey).
-int SpreadRadius(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
-
-// The reach of the Gaussian kernels used here.
-int GatherRadius(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
+// How far a Gaussian blur of that sigma reaches, both as the kernels here gather and as a
+// defocused pixel spreads over its neighbours (3 sigma: beyond, the tail adds under 0.5 %).
+int Reach(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
 
 cv::Mat Resized(cv::Mat& buffer, const cv::Rect& box, int type) {
   if (buffer.cols < box.br().x || buffer.rows < box.br().y || buffer.type() != type)
@@ -53,7 +50,7 @@ void BlurBox(const cv::Mat& shade, const cv::Rect& box, double sigma, DefocusBuf
     shade(box).copyTo(out);
     return;
   }
-  const int reach = GatherRadius(sigma);
+  const int reach = Reach(sigma);
   if (sigma < kHalfResolutionSigma) {
     cv::GaussianBlur(shade(box), out, cv::Size(2 * reach + 1, 2 * reach + 1), sigma);
     return;
@@ -69,7 +66,7 @@ void BlurBox(const cv::Mat& shade, const cv::Rect& box, double sigma, DefocusBuf
   cv::resize(shade(grown), half, half.size(), 0, 0, cv::INTER_AREA);
   // The halving and the interpolation back blur by about 1 px themselves.
   const double half_sigma = std::sqrt(sigma * sigma - 1.0) / 2.0;
-  const int half_reach = GatherRadius(half_sigma);
+  const int half_reach = Reach(half_sigma);
   // (Isolated: the buffer beyond the view holds what an earlier call left.)
   cv::GaussianBlur(half, half, cv::Size(2 * half_reach + 1, 2 * half_reach + 1), half_sigma, 0.0,
                    cv::BORDER_REPLICATE | cv::BORDER_ISOLATED);
@@ -79,9 +76,7 @@ void BlurBox(const cv::Mat& shade, const cv::Rect& box, double sigma, DefocusBuf
 
 }  // namespace
 
-int DefocusReach(const Lens& lens) {
-  return GatherRadius(LevelSigma(lens, kSteps)) + SpreadRadius(lens.max_sigma) + 2;
-}
+int DefocusReach(const Lens& lens) { return Reach(LevelSigma(lens, kSteps)) + Reach(lens.max_sigma) + 2; }
 
 void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens, const cv::Rect& region,
                     DefocusBuffers& b, cv::Mat& out) {
@@ -95,7 +90,7 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   // Each pixel's own defocus (signed: in front of the plane, negative), over the region and as
   // far around it as the blur of its neighbours spreads into it. (The buffers are views of
   // images that only grow, so that a render allocates nothing.)
-  const int margin = SpreadRadius(lens.max_sigma) + 2;
+  const int margin = Reach(lens.max_sigma) + 2;
   const int x0 = std::max(0, inner.x - margin) & ~1, y0 = std::max(0, inner.y - margin) & ~1;
   const cv::Rect around = cv::Rect(x0, y0, inner.br().x + margin - x0, inner.br().y + margin - y0) & image;
   const cv::Rect local(0, 0, around.width, around.height);
@@ -151,7 +146,7 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   for (const int side : {0, 1}) {
     halo[side].setTo(0);
     for (int k = 1; k < kSteps && k <= highest_level[side]; ++k) {
-      const int radius = (SpreadRadius(Step(lens) * std::min(k + 1, kSteps)) + 1) / 2 + 1;
+      const int radius = (Reach(Step(lens) * std::min(k + 1, kSteps)) + 1) / 2 + 1;
       const cv::Mat kernel =
           cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1));
       if (k == kSteps - 1)

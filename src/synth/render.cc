@@ -324,7 +324,8 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
 }
 
 // The depth a camera is focused at: where its ray through the thorax's centre meets the nearest
-// of the body's ellipsoids (the thorax's centre itself when none is there).
+// of the body's ellipsoids (the thorax's centre itself when none is there; 0, all behind the
+// plane, for a scene without a thorax).
 double FocusDepth(const Camera& camera, const FlyGeometry& fly) {
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const auto thorax = std::find_if(fly.ellipsoids.begin(), fly.ellipsoids.end(),
