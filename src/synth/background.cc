@@ -44,6 +44,29 @@ std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
   return rows;
 }
 
+// The holder of that edge and reflectance, with where and how much it mirrors the fly (each
+// pixel above the edge the row as far below it, dimmer further up), for an image of `rows`.
+HolderView Mirror(const std::vector<double>& edge, int rows, double reflectance) {
+  constexpr double kFadePx = 80.0;  // e-folding distance above the edge
+  HolderView holder{edge, reflectance, {}, {}};
+  const int cols = static_cast<int>(edge.size());
+  const int lowest = std::min(rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
+  if (lowest <= 0) return holder;
+  holder.mirrored_row.create(lowest, cols, CV_32SC1);
+  holder.strength.create(lowest, cols, CV_64FC1);
+  for (int y = 0; y < lowest; ++y) {
+    int* source = holder.mirrored_row.ptr<int>(y);
+    double* strength = holder.strength.ptr<double>(y);
+    for (int x = 0; x < cols; ++x) {
+      const double above_edge = edge[x] - y;
+      source[x] = above_edge <= 0.0 ? -1 : static_cast<int>(std::lround(edge[x] + above_edge));
+      if (source[x] >= rows) source[x] = -1;
+      strength[x] = reflectance * std::exp(-above_edge / kFadePx);
+    }
+  }
+  return holder;
+}
+
 }  // namespace
 
 HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth) {
@@ -151,7 +174,7 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   }
   // The fly shows in the holder where the holder is dark, to the side cameras; in the oblique and
   // front ones the sheen outshines it.
-  return {edge, 0.7 * (1.0 - shine)};
+  return Mirror(edge, height, 0.7 * (1.0 - shine));
 }
 
 // The fly mirrored in the holder's glossy underside: above the edge, each pixel takes the fly's
@@ -159,24 +182,20 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
 // sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
 // the holder is otherwise dark.
 cv::Rect ReflectFly(const HolderView& holder, RenderBuffers& b) {
+  constexpr int kGlossPx = 13;  // the blur of the reflection: twice a box this wide (sigma 5.3 px)
   const std::vector<double>& edge = holder.edge;
-  constexpr double kFadePx = 80.0;  // e-folding distance above the edge
-  constexpr int kGlossPx = 13;      // the blur of the reflection: twice a box this wide (sigma 5.3 px)
-  const int lowest =
-      std::min(b.shade.rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
+  const int lowest = holder.mirrored_row.rows;
   if (lowest <= 0 || holder.reflectance <= 0.0) return {};
   b.reflection.create(lowest, b.shade.cols, CV_32FC1);
   b.reflection.setTo(0.0f);
   int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
   for (int y = 0; y < lowest; ++y) {
     float* row = b.reflection.ptr<float>(y);
+    const int* source = holder.mirrored_row.ptr<int>(y);
+    const double* strength = holder.strength.ptr<double>(y);
     for (int x = 0; x < b.shade.cols; ++x) {
-      const double above_edge = edge[x] - y;
-      if (above_edge <= 0.0) continue;
-      const int source = static_cast<int>(std::lround(edge[x] + above_edge));
-      if (source >= b.shade.rows || b.surface.at<std::int16_t>(source, x) < 0) continue;
-      row[x] = static_cast<float>(holder.reflectance * std::exp(-above_edge / kFadePx) *
-                                  b.shade.at<float>(source, x));
+      if (source[x] < 0 || b.surface.at<std::int16_t>(source[x], x) < 0) continue;
+      row[x] = static_cast<float>(strength[x] * b.shade.at<float>(source[x], x));
       first = std::min(first, x), last = std::max(last, x);
     }
   }

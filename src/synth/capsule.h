@@ -62,8 +62,9 @@ inline RayCapsule::RayCapsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b
   qc_ = cos2_ * (a.squaredNorm() - origin_y_ * origin_y_) - reach_ * reach_;
 }
 
-// (Inline: it is called per pixel, where a call would cost a tenth of the render.)
-inline double RayCapsule::Intersect(const Eigen::Vector3d& d, Eigen::Vector3d* normal) const {
+// (Always inline: it is called per pixel, where GCC would otherwise keep it a call.)
+[[gnu::always_inline]] inline double RayCapsule::Intersect(const Eigen::Vector3d& d,
+                                                           Eigen::Vector3d* normal) const {
   constexpr double kNone = std::numeric_limits<double>::infinity();
   double best = kNone;
   bool entered = false;

@@ -46,6 +46,9 @@ struct RenderBuffers {
 struct HolderView {
   std::vector<double> edge;  // per column, the row above which the holder is
   double reflectance = 0.0;  // of the fly, at the edge
+  // Over the rows above the edge's lowest point, where the fly is mirrored: the row each pixel
+  // mirrors (CV_32SC1; -1 for none) and how much of it (CV_64FC1; reflectance and fade).
+  cv::Mat mirrored_row, strength;
 };
 
 // Renders the views of one camera: the background (holder, ball), which does not move, is drawn
