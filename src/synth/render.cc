@@ -133,6 +133,30 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   return Shade(albedo, normal, hit.view, up_cam) * hair;
 }
 
+EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
+  EllipsoidHit hit;
+  hit.d = d;
+  hit.view = -d.normalized();
+  hit.t = t;
+  hit.unit = t * (e.inverse * d) - e.unit_centre;  // as intersected
+  hit.normal = (e.inverse.transpose() * hit.unit).normalized();
+  return hit;
+}
+
+// A body surface's opacity: it lets what is behind show through where it turns away.
+double OpacityOf(const EllipsoidHit& hit) {
+  return std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
+}
+
+// The still ellipsoid of `still` that is exactly `e`, or null.
+const StillEllipsoid* FindStill(const std::vector<StillEllipsoid>& still, const Ellipsoid& e) {
+  for (const StillEllipsoid& s : still) {
+    const Ellipsoid& c = s.ellipsoid;
+    if (c.part == e.part && c.albedo == e.albedo && c.centre == e.centre && c.axes == e.axes) return &s;
+  }
+  return nullptr;
+}
+
 // Blends a wing over what lies behind it: a faint, even membrane with a few dark veins along it
 // and a darker rim, hiding nothing and leaving the depth as it is.
 // Returns the box it may have drawn in.
@@ -165,7 +189,8 @@ cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const E
 // ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
 // texture is computed once per pixel, then the legs over it, then the hair and the wings.
 // Returns a box that holds every pixel it drew.
-cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up, RenderBuffers& b) {
+cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
+                 const std::vector<StillEllipsoid>& still, RenderBuffers& b) {
   cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface, &ray_length = b.ray_length;
   const PixelRays ray(camera);
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
@@ -201,12 +226,19 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
                                      c.radius);  // the wider end
   }
   const int first_capsule = static_cast<int>(ellipsoids.size());
+  // Those computed once (the same footprint), at their footprint's pixel.
+  std::vector<const StillEllipsoid*> cached;
+  for (const Ellipsoid& e : fly.ellipsoids) cached.push_back(FindStill(still, e));
+  const auto at = [](const StillEllipsoid& c, const cv::Mat& values, int x, int y) {
+    return values.at<double>(y - c.box.y, x - c.box.x);
+  };
 
   for (int k = 0; k < first_capsule; ++k) {
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
       const Eigen::Vector3d d = ray(x, y);
       Eigen::Vector3d unit;
-      const double t = IntersectEllipsoid(ellipsoids[k], d, &unit);
+      const double t =
+          cached[k] ? at(*cached[k], cached[k]->t, x, y) : IntersectEllipsoid(ellipsoids[k], d, &unit);
       if (t <= 0.0) return;
       ++b.layers.at<std::uint8_t>(y, x);
       if (nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
@@ -219,18 +251,6 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   // merges into the thorax and the abdomen's segments into each other.
   std::vector<Eigen::Vector3d> up_local;
   for (const CamEllipsoid& e : ellipsoids) up_local.push_back((e.inverse * up_cam).normalized());
-  const auto hit_at = [&](int k, const Eigen::Vector3d& d, double t) {
-    EllipsoidHit hit;
-    hit.d = d;
-    hit.view = -d.normalized();
-    hit.t = t;
-    hit.unit = t * (ellipsoids[k].inverse * d) - ellipsoids[k].unit_centre;  // as intersected
-    hit.normal = (ellipsoids[k].inverse.transpose() * hit.unit).normalized();
-    return hit;
-  };
-  const auto opacity_of = [](const EllipsoidHit& hit) {
-    return std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
-  };
   // The grey level behind the outline of ellipsoid `front` (met at t) at a pixel whose ray meets
   // `layers` ellipsoids, over the background `background`.
   const auto behind = [&](int front, int x, int y, const Eigen::Vector3d& d, double t, int layers,
@@ -244,22 +264,28 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
       if (tj >= t && tj < next_t) next = j, next_t = tj;
     }
     if (next < 0) return background;
-    const EllipsoidHit hit = hit_at(next, d, next_t);
-    const double opacity = layers > 2 ? 1.0 : opacity_of(hit);  // a third part behind is not shaded
+    const EllipsoidHit hit = HitAt(ellipsoids[next], d, next_t);
+    const double opacity = layers > 2 ? 1.0 : OpacityOf(hit);  // a third part behind is not shaded
     return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], up_local[next], hit) +
            (1.0 - opacity) * background;
   };
   for (int k = 0; k < first_capsule; ++k) {
     ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
       if (surface.at<std::int16_t>(y, x) != k) return;
-      const EllipsoidHit hit = hit_at(k, ray(x, y), ray_length.at<double>(y, x));
-      const double opacity = opacity_of(hit);
       float& s = shade.at<float>(y, x);
       const int layers = b.layers.at<std::uint8_t>(y, x);
-      const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, hit.d, hit.t, layers, s) : s;
-      s = static_cast<float>(opacity *
-                                 ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit) +
-                             (1.0 - opacity) * back);
+      const Eigen::Vector3d d = ray(x, y);
+      const double t = ray_length.at<double>(y, x);
+      double opacity, grey;
+      if (cached[k]) {
+        opacity = at(*cached[k], cached[k]->opacity, x, y), grey = at(*cached[k], cached[k]->grey, x, y);
+      } else {
+        const EllipsoidHit hit = HitAt(ellipsoids[k], d, t);
+        opacity = OpacityOf(hit),
+        grey = ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit);
+      }
+      const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, d, t, layers, s) : s;
+      s = static_cast<float>(opacity * grey + (1.0 - opacity) * back);
     });
   }
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
@@ -342,6 +368,37 @@ double FocusDepth(const Camera& camera, const FlyGeometry& fly) {
   return depth;
 }
 
+// The scene's thorax as StillEllipsoid (none for a scene without one), as DrawFly would
+// intersect and shade it.
+std::vector<StillEllipsoid> ShadeStill(const Camera& camera, const Scene& scene) {
+  std::vector<StillEllipsoid> still;
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const Eigen::Vector3d up_cam = rotation * scene.up;
+  const PixelRays ray(camera);
+  for (const Ellipsoid& e : scene.fly.ellipsoids) {
+    if (e.part != Part::kThorax) continue;  // (the head and abdomen move)
+    const CamEllipsoid ce = InCamera(camera, rotation, e);
+    StillEllipsoid s{e, EllipsoidFootprint(camera, e, ce), {}, {}, {}};
+    s.t = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(-1.0));
+    s.opacity = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(0.0));
+    s.grey = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(0.0));
+    const Eigen::Vector3d up_local = (ce.inverse * up_cam).normalized();
+    ForEachPixel(EllipsoidSilhouette(camera, ce.centre, ce.inverse), s.box, [&](int x, int y) {
+      const Eigen::Vector3d d = ray(x, y);
+      Eigen::Vector3d unit;
+      const double t = IntersectEllipsoid(ce, d, &unit);
+      if (t <= 0.0) return;
+      const EllipsoidHit hit = HitAt(ce, d, t);
+      const cv::Point p(x - s.box.x, y - s.box.y);
+      s.t.at<double>(p) = t;
+      s.opacity.at<double>(p) = OpacityOf(hit);
+      s.grey.at<double>(p) = ShadeEllipsoid(camera, rotation, up_cam, ce, up_local, hit);
+    });
+    still.push_back(std::move(s));
+  }
+  return still;
+}
+
 }  // namespace
 
 CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const RenderOptions& options)
@@ -355,6 +412,7 @@ CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const R
   noise_.create(camera.height + kNoiseShifts, camera.width + kNoiseShifts, CV_32FC1);
   cv::RNG(0x6e015e + static_cast<std::uint64_t>(camera.id))
       .fill(noise_, cv::RNG::NORMAL, 0.0, options.noise_sigma / 255.0);
+  still_ = ShadeStill(camera_, scene);
   background_blurred_.create(background_shade_.size(), CV_32FC1);
   DefocusBuffers buffers;
   BlurOutOfFocus(background_shade_, background_depth_, lens_, cv::Rect(0, 0, camera.width, camera.height),
@@ -365,7 +423,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   RenderBuffers& b = *buffers;
   background_shade_.copyTo(b.shade);
   background_depth_.copyTo(b.depth);
-  cv::Rect changed = DrawFly(camera_, fly, up_, b);
+  cv::Rect changed = DrawFly(camera_, fly, up_, still_, b);
   changed |= ReflectFly(holder_, b);  // after the fly, which it mirrors
   // Blurred as the lens images it where the fly changed the background, and as far around as
   // that blur reaches; elsewhere the background's blur holds.

@@ -152,6 +152,27 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
   EXPECT_NEAR(band(with, 10), band(without, 10), 2.0) << "at the image's left edge, far from it";
 }
 
+TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
+  // A renderer shades its scene's thorax once; a frame whose thorax is that one uses it. Made
+  // from a scene without a fly (and without defocus, which focuses on the scene's thorax), a
+  // renderer shades it in every frame: the images must be the same, byte for byte.
+  const Rig& rig = Fly().rig;
+  const FlyModel fly(4);
+  const FlyGeometry walking = fly.Geometry(fly.OnBall(StandingPose()));
+  const RenderOptions options{1.5, 3.0, 0.0, 0.0};
+  for (const int c : {1, 3}) {
+    const Camera camera = TrueCameras(rig, 4).cameras[c];
+    const Scene with_fly = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
+    const Scene without = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
+    const FlyGeometry frame = MakeScene(walking, fly, AnimalFrame(rig)).fly;
+    RenderBuffers a, b;
+    const cv::Mat once = CameraRenderer(camera, with_fly, options).Render(frame, 9, &a).image;
+    const cv::Mat each = CameraRenderer(camera, without, options).Render(frame, 9, &b).image;
+    EXPECT_EQ(cv::norm(once, each, cv::NORM_INF), 0.0) << "camera " << c;
+    EXPECT_GT(cv::countNonZero(once > 120), 5000) << "camera " << c << ": the body is drawn";
+  }
+}
+
 // A limb of two segments, or a segment alone, seen by camera 1 over an empty background, without
 // blur or noise.
 class SynthLimb : public ::testing::Test {

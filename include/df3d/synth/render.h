@@ -51,8 +51,17 @@ struct HolderView {
   cv::Mat mirrored_row, strength;
 };
 
+// One of the body's ellipsoids that does not move from frame to frame (a tethered fly's
+// thorax), as a camera sees it, computed once: over its footprint, where each pixel's ray meets
+// it (t > 0; -1 for a miss), the surface's opacity there and its grey (shading and texture).
+struct StillEllipsoid {
+  Ellipsoid ellipsoid;  // as the scene holds it: used only where a frame's is exactly this
+  cv::Rect box;
+  cv::Mat t, opacity, grey;  // CV_64FC1, the box's size
+};
+
 // Renders the views of one camera: the background (holder, ball), which does not move, is drawn
-// once; each frame draws the fly over a copy of it.
+// once, and the thorax is shaded once; each frame draws the fly over a copy of the background.
 class CameraRenderer {
  public:
   CameraRenderer(const Camera& camera, const Scene& scene, const RenderOptions& options);
@@ -73,6 +82,7 @@ class CameraRenderer {
   cv::Mat background_blurred_;  // the background as the lens images it
   cv::Mat noise_;               // the sensor's noise, a little larger than the image
   HolderView holder_;
+  std::vector<StillEllipsoid> still_;  // the scene's thorax
 };
 
 // Renders the scene as `camera` sees it (its distortion is ignored: synthetic cameras have none).
