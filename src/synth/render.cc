@@ -133,6 +133,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   return Shade(albedo, normal, hit.view, up_cam) * hair;
 }
 
+// The ray d's hit on e, which it meets at t.
 EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
   EllipsoidHit hit;
   hit.d = d;
@@ -281,7 +282,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
         opacity = at(*cached[k], cached[k]->opacity, x, y), grey = at(*cached[k], cached[k]->grey, x, y);
       } else {
         const EllipsoidHit hit = HitAt(ellipsoids[k], d, t);
-        opacity = OpacityOf(hit),
+        opacity = OpacityOf(hit);
         grey = ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit);
       }
       const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, d, t, layers, s) : s;
