@@ -14,13 +14,14 @@ tables, real (DeepFly3D's detections on the sample) against synthetic (the visib
   make this large), and the share of saturated pixels (the lights' highlights).
 """
 import collections
-import csv
 import pathlib
 import sys
 
 import numpy as np
 from PIL import Image
 from scipy import ndimage
+
+import points2d_csv
 
 SEGMENTS = [("body_coxa", "coxa_femur"), ("coxa_femur", "femur_tibia"), ("femur_tibia", "tibia_tarsus"),
             ("tibia_tarsus", "tarsus_tip")]
@@ -30,12 +31,8 @@ LEGS = ["RF", "RM", "RH", "LF", "LM", "LH"]
 def detections(path, visible_only):
     """(frame, camera) -> joint -> (x, y)."""
     points = collections.defaultdict(dict)
-    with open(path) as f:
-        for row in csv.DictReader(f):
-            if visible_only and row.get("visible") == "0":
-                continue
-            points[(int(row["frame"]), int(row["camera"]))][row["joint"]] = np.array(
-                [float(row["x"]), float(row["y"])])
+    for frame, camera, joint, x, y in points2d_csv.rows(path, visible_only):
+        points[(frame, camera)][joint] = np.array([x, y])
     return points
 
 

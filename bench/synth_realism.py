@@ -14,21 +14,19 @@ sample's). Two tables:
   (sharpness and texture) and the intersection of the two grey-level histograms (1: the same).
 """
 import collections
-import csv
 import pathlib
 import sys
 
 import numpy as np
 from PIL import Image
 
+import points2d_csv
+
 
 def median_positions(path, visible_only):
     positions = collections.defaultdict(list)
-    with open(path) as f:
-        for row in csv.DictReader(f):
-            if visible_only and row.get("visible") == "0":
-                continue
-            positions[(int(row["camera"]), row["joint"])].append((float(row["x"]), float(row["y"])))
+    for _, camera, joint, x, y in points2d_csv.rows(path, visible_only):
+        positions[(camera, joint)].append((x, y))
     return {key: np.median(np.array(v), axis=0) for key, v in positions.items()}
 
 
