@@ -158,13 +158,13 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
   // renderer shades it in every frame: the images must be the same, byte for byte.
   const Rig& rig = Fly().rig;
   const FlyModel fly(4);
-  const FlyGeometry walking = fly.Geometry(fly.OnBall(StandingPose()));
+  const FlyGeometry on_ball = fly.Geometry(fly.OnBall(StandingPose()));  // its abdomen lowered
   const RenderOptions options{1.5, 3.0, 0.0, 0.0};
   for (const int c : {1, 3}) {
     const Camera camera = TrueCameras(rig, 4).cameras[c];
     const Scene with_fly = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
     const Scene without = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
-    const FlyGeometry frame = MakeScene(walking, fly, AnimalFrame(rig)).fly;
+    const FlyGeometry frame = MakeScene(on_ball, fly, AnimalFrame(rig)).fly;
     RenderBuffers a, b;
     const cv::Mat once = CameraRenderer(camera, with_fly, options).Render(frame, 9, &a).image;
     const cv::Mat each = CameraRenderer(camera, without, options).Render(frame, 9, &b).image;
