@@ -170,6 +170,14 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
     const cv::Mat each = CameraRenderer(camera, without, options).Render(frame, 9, &b).image;
     EXPECT_EQ(cv::norm(once, each, cv::NORM_INF), 0.0) << "camera " << c;
     EXPECT_GT(cv::countNonZero(once > 120), 5000) << "camera " << c << ": the body is drawn";
+    // A scene whose thorax is not the frame's (moved by a hundredth of a unit) must not lend
+    // the frame its shading.
+    Scene moved = with_fly;
+    for (Ellipsoid& e : moved.fly.ellipsoids)
+      if (e.part == Part::kThorax) e.centre.x() += 0.01;
+    RenderBuffers m;
+    const cv::Mat other = CameraRenderer(camera, moved, options).Render(frame, 9, &m).image;
+    EXPECT_EQ(cv::norm(other, each, cv::NORM_INF), 0.0) << "camera " << c << ": another thorax";
   }
 }
 
