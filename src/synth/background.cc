@@ -85,6 +85,9 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
   const double shine = std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
   const double sheen = 0.42 * shine;
+  // Seen from the front, the lights are mirrored at a grazing angle, all along the edge: a thin
+  // bright line there instead of the wedges above it (the sample's front camera).
+  const double frontal = std::pow(obliquity, 8);
   std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
   // The rig's lights mirrored in the glossy plate: one to three long bright wedges along the
   // edge, each tapering to its ends and streaked along its length, saturating at its core, as in
@@ -106,8 +109,9 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
     for (int x = 0; x < width; ++x) {
       const double above_edge = edge[x] - y;
       if (above_edge <= 0.0) continue;
-      const double rim = std::exp(-std::pow((above_edge - 2.0) / 1.5, 2)) *
-                         std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
+      const double patches = std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
+      const double rim = std::exp(-std::pow((above_edge - 2.0 - frontal) / (1.5 + frontal), 2)) *
+                         (0.25 * patches + frontal * (0.6 + 0.3 * patches));
       double highlight = 0.0;
       for (const Highlight& h : highlights) {
         const double along = (x - h.centre) / h.half_length;
@@ -116,14 +120,15 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
         const double across = (above_edge - h.height) / (h.thickness * taper + 0.5);
         highlight += h.peak * taper * std::exp(-across * across);
       }
-      highlight *= shine * (0.75 + 0.25 * ValueNoise(Eigen::Vector3d(x / 60.0, y / 6.0, 5.0 + camera.id)));
+      highlight *= (1.0 - frontal) * shine *
+                   (0.75 + 0.25 * ValueNoise(Eigen::Vector3d(x / 60.0, y / 6.0, 5.0 + camera.id)));
       // Faint long reflections on the holder's underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(
           0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
-          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) +
-          0.25 * rim + 1.1 * highlight + 0.15 * streak);
+          sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) + rim +
+          1.1 * highlight + 0.15 * streak);
     }
   }
 

@@ -136,7 +136,7 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
     const Eigen::Vector3d normal = (normals * unit).normalized();
     const Eigen::Vector3d direction = (normal - 1.2 * Eigen::Vector3d::UnitX()).normalized();
     const double scale = 0.6 + 0.4 * std::abs(std::sin(7.3 * k));  // lengths differ
-    bristles->push_back({base, base + length * scale * direction, 0.035 * length, Part::kBristle, 0.42});
+    bristles->push_back({base, base + length * scale * direction, 0.035 * length, Part::kBristle, 0.30});
   }
 }
 
@@ -281,8 +281,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   g.ellipsoids.push_back(head_shape);
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
-        {on_head({0.17, 0.25 * y, 0.09}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.58});
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.022 * s, Part::kAntenna, 0.50});
+        {on_head({0.17, 0.25 * y, 0.09}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.022 * s, Part::kAntenna, 0.60});
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
@@ -302,7 +302,7 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     for (int seg = 0; seg < 4; ++seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
       g.capsules.push_back({legs[l][seg], legs[l][seg + 1], kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg],
-                            seg == 0 ? 0.7 : 1.0, kDistalRadii[seg] / kRadii[seg], static_cast<int>(l)});
+                            seg == 0 ? 0.85 : 1.0, kDistalRadii[seg] / kRadii[seg], static_cast<int>(l)});
     }
   }
   return g;

@@ -20,11 +20,17 @@ constexpr float kBackground = 0.0f;  // the recordings' background is black
 // How far a body surface must face the camera to hide what is behind it (|cos| of the angle
 // between its normal and the ray); nearer its outline it is translucent.
 constexpr double kSoftOutline = 0.35;
+// The compound eye, which bulges from the head's side, fades into the head behind it over most
+// of its face: the recordings show no outline of it.
+constexpr double kEyeOutline = 0.8;
 // The sensor's noise is drawn once per camera, over the image and this many more rows and
 // columns; each view takes a window of it (4,096 places: drawing it anew cost a tenth of a render).
 constexpr int kNoiseShifts = 64;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
+// The fine hair that stands out of the body's outline, as far as this beyond its surface (in
+// the units of each ellipsoid's own axes).
+constexpr double kFringe = 0.12;
 
 // Primitives in camera coordinates, with what shading needs.
 struct CamEllipsoid {
@@ -122,9 +128,9 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   }
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   // The cuticle's hair, and the compound eye's facets: a finer, deeper mottle.
-  double hair = ce.part == Part::kEye ? 0.84 + 0.28 * ValueNoise(world / 0.012)
+  double hair = ce.part == Part::kEye ? 0.95 + 0.10 * ValueNoise(world / 0.012)
                                       : 0.92 + 0.16 * ValueNoise(world / 0.02);
-  if (ce.part == Part::kThorax || ce.part == Part::kHead) {
+  if (ce.part == Part::kThorax) {
     // Bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =
         ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
@@ -145,8 +151,9 @@ EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
 }
 
 // A body surface's opacity: it lets what is behind show through where it turns away.
-double OpacityOf(const EllipsoidHit& hit) {
-  return std::min(1.0, std::abs(hit.normal.dot(hit.view)) / kSoftOutline);
+double OpacityOf(const CamEllipsoid& e, const EllipsoidHit& hit) {
+  return std::min(1.0,
+                  std::abs(hit.normal.dot(hit.view)) / (e.part == Part::kEye ? kEyeOutline : kSoftOutline));
 }
 
 // The still ellipsoid of `still` that is exactly `e`, or null.
@@ -156,6 +163,32 @@ const StillEllipsoid* FindStill(const std::vector<StillEllipsoid>& still, const 
     if (c.part == e.part && c.albedo == e.albedo && c.centre == e.centre && c.axes == e.axes) return &s;
   }
   return nullptr;
+}
+
+// The hair standing out of a body part's outline: over the pixels near its outline where
+// nothing of the fly is (`surface` -1), a fuzz of fine radial streaks, densest at the surface and
+// thinning out to kFringe beyond it, blended over what is there unless that is nearer.
+// Returns the box it may have drawn in.
+cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, double max_axis, const cv::Mat& surface,
+                    const cv::Mat& depth, cv::Mat& shade) {
+  const Eigen::Matrix3d grown = e.inverse / (1.0 + kFringe);
+  const cv::Rect box = Footprint(camera, e.centre, max_axis * (1.0 + kFringe));
+  const EllipsoidSilhouette silhouette(camera, e.centre, grown);
+  const PixelRays ray(camera);
+  ForEachPixel(silhouette, box, [&](int x, int y) {
+    if (surface.at<std::int16_t>(y, x) >= 0) return;
+    // The ray's closest approach to the centre, in the unit sphere's coordinates.
+    const Eigen::Vector3d d = ray(x, y), md = e.inverse * d;
+    const double t = md.dot(e.unit_centre) / md.squaredNorm();
+    const Eigen::Vector3d closest = t * md - e.unit_centre;
+    const double beyond = (closest.norm() - 1.0) / kFringe;
+    if (t <= 0.0 || beyond <= 0.0 || beyond >= 1.0 || t * d.z() >= depth.at<float>(y, x)) return;
+    const double streak = ValueNoise(closest.normalized() * 45.0);
+    const double opacity = std::min(1.0, 2.0 * std::pow(streak, 4) * (1.0 - beyond));
+    float& s = shade.at<float>(y, x);
+    s = static_cast<float>((1.0 - opacity) * s + opacity * 0.9 * e.albedo);
+  });
+  return box;
 }
 
 // Blends a wing over what lies behind it: a faint, even membrane with a few dark veins along it
@@ -267,7 +300,8 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     }
     if (next < 0) return background;
     const EllipsoidHit hit = HitAt(ellipsoids[next], d, next_t);
-    const double opacity = layers > 2 ? 1.0 : OpacityOf(hit);  // a third part behind is not shaded
+    const double opacity =
+        layers > 2 ? 1.0 : OpacityOf(ellipsoids[next], hit);  // a third part behind is not shaded
     return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], up_local[next], hit) +
            (1.0 - opacity) * background;
   };
@@ -283,12 +317,20 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
         opacity = at(*cached[k], cached[k]->opacity, x, y), grey = at(*cached[k], cached[k]->grey, x, y);
       } else {
         const EllipsoidHit hit = HitAt(ellipsoids[k], d, t);
-        opacity = OpacityOf(hit);
+        opacity = OpacityOf(ellipsoids[k], hit);
         grey = ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit);
       }
       const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, d, t, layers, s) : s;
       s = static_cast<float>(opacity * grey + (1.0 - opacity) * back);
     });
+  }
+  // Hair stands out of the body's outline (not the eyes', which are bare).
+  cv::Rect drawn;
+  for (int k = 0; k < first_capsule; ++k) {
+    const Part part = ellipsoids[k].part;
+    if (part != Part::kThorax && part != Part::kHead && part != Part::kAbdomen) continue;
+    const double max_axis = fly.ellipsoids[k].axes.colwise().norm().maxCoeff();
+    drawn |= DrawFringe(camera, ellipsoids[k], max_axis, surface, depth, shade);
   }
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
   // that a leg over the body shows as a faint outline and one over the background as a soft
@@ -318,7 +360,14 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
             capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
         cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
         if (limb[0] <= 0.0f) touched.push_back(y * depth.cols + x);
-        if (opacity > limb[0]) limb[0] = opacity, limb[1] = capsules[k].albedo * (0.62 + 0.38 * facing);
+        if (opacity > limb[0]) {
+          // The cuticle's hair and bristles mottle it, on the leg (its coordinates from the
+          // segment's start, turned into the world's, so that every camera sees the same).
+          const Eigen::Vector3d on_leg = rotation.transpose() * (t * unit_d - capsules[k].shape.a());
+          const double hair = 0.90 + 0.20 * ValueNoise(on_leg / 0.025);
+          limb[0] = static_cast<float>(opacity);
+          limb[1] = static_cast<float>(capsules[k].albedo * (0.62 + 0.38 * facing) * hair);
+        }
         limb[2] = std::min(limb[2], static_cast<float>(z));
       });
     }
@@ -333,7 +382,6 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     }
     first = end;
   }
-  cv::Rect drawn;
   for (const cv::Rect& box : ellipsoid_boxes) drawn |= box;
   for (const cv::Rect& box : capsule_boxes) drawn |= box;
   for (const Capsule& bristle : fly.bristles) {
@@ -393,7 +441,7 @@ std::vector<StillEllipsoid> ShadeStill(const Camera& camera, const Scene& scene)
       const EllipsoidHit hit = HitAt(ce, d, t);
       const cv::Point p(x - s.box.x, y - s.box.y);
       s.t.at<double>(p) = t;
-      s.opacity.at<double>(p) = OpacityOf(hit);
+      s.opacity.at<double>(p) = OpacityOf(ce, hit);
       s.grey.at<double>(p) = ShadeEllipsoid(camera, rotation, up_cam, ce, up_local, hit);
     });
     still.push_back(std::move(s));

@@ -116,6 +116,32 @@ TEST_F(SynthOutline, IsSoftOverTheBackground) {
   EXPECT_LT(Ring(image, centre, 0.8, 1.01, 1.1), 2.0) << "nothing outside";
 }
 
+TEST_F(SynthOutline, HairStandsOutOfTheBody) {
+  const Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Ellipsoid thorax = Ball(centre, 0.8);
+  thorax.part = Part::kThorax;
+  const cv::Mat image = Render({thorax}).image;
+  // A fuzz of fine streaks just outside the outline, thinning out within an eighth of the
+  // radius, and nothing beyond.
+  const double near = Ring(image, centre, 0.8, 1.005, 1.04), far = Ring(image, centre, 0.8, 1.08, 1.12);
+  EXPECT_GT(near, 8.0);
+  EXPECT_LT(far, 0.5 * near);
+  EXPECT_LT(Ring(image, centre, 0.8, 1.13, 1.3), 0.5) << "nothing beyond the hair";
+  // Streaks, not an even halo: along the ring, neighbouring directions differ.
+  const Eigen::Vector2d c = camera_.Project(centre);
+  const double pixels = camera_.intrinsics[0] * 0.8 / camera_.WorldToCamera(centre).z();
+  double lowest = 255.0, highest = 0.0;
+  for (int k = 0; k < 360; ++k) {
+    const double a = k * M_PI / 180.0;
+    const cv::Point p(static_cast<int>(std::lround(c.x() + 1.02 * pixels * std::cos(a))),
+                      static_cast<int>(std::lround(c.y() + 1.02 * pixels * std::sin(a))));
+    if (!cv::Rect(0, 0, image.cols, image.rows).contains(p)) continue;
+    lowest = std::min(lowest, static_cast<double>(image.at<unsigned char>(p)));
+    highest = std::max(highest, static_cast<double>(image.at<unsigned char>(p)));
+  }
+  EXPECT_LT(lowest, 0.3 * highest);
+}
+
 TEST_F(SynthOutline, MergesIntoThePartBehind) {
   const Eigen::Vector3d back = Eigen::Vector3d::Zero(), front = towards_camera_ * 1.0;
   const View alone = Render({Ball(back, 0.8)});
