@@ -136,6 +136,7 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
     const Eigen::Vector3d normal = (normals * unit).normalized();
     const Eigen::Vector3d direction = (normal - 1.2 * Eigen::Vector3d::UnitX()).normalized();
     const double scale = 0.6 + 0.4 * std::abs(std::sin(7.3 * k));  // lengths differ
+    // Dark against the body, as the recordings' bristles are, and faint against the background.
     bristles->push_back({base, base + length * scale * direction, 0.035 * length, Part::kBristle, 0.30});
   }
 }

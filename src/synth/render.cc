@@ -28,8 +28,8 @@ constexpr double kEyeOutline = 0.8;
 constexpr int kNoiseShifts = 64;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
-// The fine hair that stands out of the body's outline, as far as this beyond its surface (in
-// the units of each ellipsoid's own axes).
+// The fine hair that stands out of the body's outline, as far as this beyond its surface (a
+// fraction of each ellipsoid's axes).
 constexpr double kFringe = 0.12;
 
 // Primitives in camera coordinates, with what shading needs.
@@ -127,11 +127,12 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
   }
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
-  // The cuticle's hair, and the compound eye's facets: a finer, deeper mottle.
+  // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
+  // show the eyes smooth).
   double hair = ce.part == Part::kEye ? 0.95 + 0.10 * ValueNoise(world / 0.012)
                                       : 0.92 + 0.16 * ValueNoise(world / 0.02);
   if (ce.part == Part::kThorax) {
-    // Bristles seen end-on: short dark marks where a fine noise peaks.
+    // The thorax's bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =
         ValueNoise(world.cwiseProduct(Eigen::Vector3d(1.0 / 0.012, 1.0 / 0.05, 1.0 / 0.012)));
     if (bristle > 0.78) hair *= 1.0 - 2.0 * (bristle - 0.78);
@@ -184,7 +185,8 @@ cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, double max_axis
     const double beyond = (closest.norm() - 1.0) / kFringe;
     if (t <= 0.0 || beyond <= 0.0 || beyond >= 1.0 || t * d.z() >= depth.at<float>(y, x)) return;
     const double streak = ValueNoise(closest.normalized() * 45.0);
-    const double opacity = std::min(1.0, 2.0 * std::pow(streak, 4) * (1.0 - beyond));
+    const double streak2 = streak * streak;
+    const double opacity = std::min(1.0, 2.0 * streak2 * streak2 * (1.0 - beyond));
     float& s = shade.at<float>(y, x);
     s = static_cast<float>((1.0 - opacity) * s + opacity * 0.9 * e.albedo);
   });
