@@ -224,7 +224,8 @@ cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const E
 // `surface`, the primitive's index, ellipsoids then capsules, -1 for none; `ray_length`, the
 // ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
 // texture is computed once per pixel (once per camera for an ellipsoid that is exactly one of
-// `still`), then the legs over it, then the hair and the wings.
+// `still`), then the hair standing out of its outline, the legs over it, then the bristles and
+// the wings.
 // Returns a box that holds every pixel it drew.
 cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
                  const std::vector<StillEllipsoid>& still, RenderBuffers& b) {

@@ -52,6 +52,31 @@ TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
   EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
 }
 
+TEST(SynthHolder, SeenFromTheFrontEndsInAThinBrightLine) {
+  // The sample's front camera (3) sees the holder even, grey 95 with a spread of 5 over its top
+  // rows, ending in a thin bright line along its edge; the oblique cameras see the lights' broad
+  // highlights above the edge instead (SynthExperiment.TheHolderShinesToTheObliqueAndFront...).
+  const Rig& rig = Fly().rig;
+  const Camera camera = TrueCameras(rig, 1).cameras[3];
+  const Scene scene = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(rig));
+  RenderBuffers buffers;
+  const cv::Mat image = CameraRenderer(camera, scene, RenderOptions{}).Render(scene.fly, 0, &buffers).image;
+  for (int x = 40; x < image.cols - 40; x += 40) {
+    const int edge = HolderEdgeRow(image, x);
+    ASSERT_GT(edge, 60) << "column " << x;
+    const auto brightest = [&](int from, int to) {  // rows [from, to) of column x
+      int most = 0;
+      for (int y = from; y < to; ++y) most = std::max<int>(most, image.at<unsigned char>(y, x));
+      return most;
+    };
+    double sum = 0.0;
+    for (int y = edge - 40; y < edge - 12; ++y) sum += image.at<unsigned char>(y, x);
+    const int line = brightest(edge - 8, edge);
+    EXPECT_GT(line, sum / 28.0 + 40.0) << "a bright line along the edge, column " << x;
+    EXPECT_GT(line, brightest(edge - 60, edge - 12) + 20) << "nothing above it as bright, column " << x;
+  }
+}
+
 // The scene of camera 1 without the fly, the ball and the holder: an empty background.
 Scene EmptyScene() {
   Scene scene = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
@@ -127,7 +152,8 @@ TEST_F(SynthOutline, HairStandsOutOfTheBody) {
   EXPECT_GT(near, 8.0);
   EXPECT_LT(far, 0.5 * near);
   EXPECT_LT(Ring(image, centre, 0.8, 1.13, 1.3), 0.5) << "nothing beyond the hair";
-  // Streaks, not an even halo: along the ring, neighbouring directions differ.
+  // Streaks, not an even halo: along a ring just outside the outline, some directions are dark
+  // where others are bright.
   const Eigen::Vector2d c = camera_.Project(centre);
   const double pixels = camera_.intrinsics[0] * 0.8 / camera_.WorldToCamera(centre).z();
   double lowest = 255.0, highest = 0.0;
