@@ -181,6 +181,20 @@ TEST_F(SynthOutline, MergesIntoThePartBehind) {
   EXPECT_LT(RingChange(both.image, alone.image, front, 0.3, 0.985, 0.998), 0.18);
 }
 
+TEST_F(SynthOutline, TheEyeFadesIntoTheHead) {
+  // A compound eye bulging from the head shows no outline: at its rim it fades into the head
+  // behind it over most of its face, where another part of the body keeps its face opaque.
+  const Eigen::Vector3d back = Eigen::Vector3d::Zero(), front = towards_camera_ * 1.0;
+  const View alone = Render({Ball(back, 0.8)});
+  Ellipsoid eye = Ball(front, 0.3), part = Ball(front, 0.3);
+  eye.part = Part::kEye;
+  const double eye_rim = RingChange(Render({Ball(back, 0.8), eye}).image, alone.image, front, 0.3, 0.9, 0.99);
+  const double part_rim =
+      RingChange(Render({Ball(back, 0.8), part}).image, alone.image, front, 0.3, 0.9, 0.99);
+  EXPECT_LT(eye_rim, 0.6 * part_rim);
+  EXPECT_LT(eye_rim, 0.12);
+}
+
 TEST(SynthHolder, MirrorsTheFlyAboveIt) {
   // Camera 1 sees the fly from the side, where the holder is dark but for the fly's reflection:
   // in the sample, the 40 rows above the holder's edge over the fly are grey 80-100 in camera 1
@@ -281,6 +295,23 @@ TEST_F(SynthLimb, TapersFromItsProximalEnd) {
   // An untapered one is as wide at both places.
   const cv::Mat straight = Render({{a, b, 0.08, Part::kLeg, 0.6}});
   EXPECT_NEAR(Width(straight, a, b, 0.25), Width(straight, a, b, 0.75), 1.0);
+}
+
+TEST_F(SynthLimb, IsMottledAlongItsLength) {
+  // The cuticle's hair: along a leg's core, which faces the camera everywhere, its grey varies.
+  const Eigen::Vector3d a = -0.6 * across_, b = 0.6 * across_;
+  const cv::Mat image = Render({{a, b, 0.05, Part::kLeg, 0.6}});
+  const Eigen::Vector2d pa = camera_.Project(a), pb = camera_.Project(b);
+  double lowest = 255.0, highest = 0.0;
+  for (double f = 0.1; f <= 0.9; f += 0.01) {
+    const Eigen::Vector2d p = pa + f * (pb - pa);
+    const double grey =
+        image.at<unsigned char>(static_cast<int>(std::lround(p.y())), static_cast<int>(std::lround(p.x())));
+    lowest = std::min(lowest, grey), highest = std::max(highest, grey);
+  }
+  ASSERT_GT(lowest, 100.0);
+  EXPECT_GT(highest - lowest, 0.08 * highest);
+  EXPECT_LT(highest - lowest, 0.3 * highest) << "a mottle, not blotches";
 }
 
 TEST_F(SynthLimb, ItsJointsShowNoBrightKnob) {
