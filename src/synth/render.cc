@@ -345,7 +345,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     b.limb.create(depth.rows, depth.cols, CV_32FC3);
     b.limb.setTo(kNoLimb);
   }
-  std::vector<int> touched;  // the pixels (y * cols + x) a limb wrote in b.limb
+  std::vector<int>& touched = b.touched;
   for (std::size_t first = 0; first < capsules.size();) {
     std::size_t end = first + 1;
     while (end < capsules.size() && capsules[first].limb >= 0 && capsules[end].limb == capsules[first].limb)

@@ -36,9 +36,10 @@ struct View {
 // Images a render works in, kept between renders so that their memory is reused.
 struct RenderBuffers {
   cv::Mat shade, depth, surface, ray_length, blurred, image;
-  cv::Mat layers;      // how many of the body's ellipsoids each pixel's ray meets
-  cv::Mat limb;        // a limb's most opaque segment per pixel: opacity, grey, depth
-  cv::Mat reflection;  // the fly mirrored in the holder, over the rows above the holder's edge
+  cv::Mat layers;            // how many of the body's ellipsoids each pixel's ray meets
+  cv::Mat limb;              // a limb's most opaque segment per pixel: opacity, grey, depth
+  std::vector<int> touched;  // the pixels (y * cols + x) a limb wrote in `limb`
+  cv::Mat reflection;        // the fly mirrored in the holder, over the rows above the holder's edge
   DefocusBuffers defocus;
 };
 
