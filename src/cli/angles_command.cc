@@ -28,7 +28,7 @@ struct AnglesCommandOptions {
 
 int RunAngles(const AnglesCommandOptions& options, const GlobalOptions& global, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
-  const Config config = MakeConfig(global);
+  Config config = MakeConfig(global);
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   const fs::path points_path =
@@ -40,7 +40,7 @@ int RunAngles(const AnglesCommandOptions& options, const GlobalOptions& global, 
   }
   const fs::path out_path =
       options.out.empty() ? experiment / "df3d" / "angles" / "angles.csv" : fs::path(options.out);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
 
   JointAngleOptions angles;
   angles.max_gap = static_cast<int>(config.Int("angles.max_gap"));
@@ -90,7 +90,7 @@ Command AddAnglesCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option("experiment", options->experiment, "Experiment folder")->required();
   command->add_option("--points3d", options->points3d, "3D pose (default: df3d/pose3d/points3d.csv)");
   command->add_option("--out", options->out, "angles.csv to write (default: df3d/angles/angles.csv)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   return {command, [options, &global, &out] {
             return WithExperimentLock(options->experiment, [&] { return RunAngles(*options, global, out); });
           }};

@@ -116,7 +116,7 @@ int RunCalibrate(CalibrateCommandOptions options, const GlobalOptions& global, s
   const auto start = std::chrono::steady_clock::now();
   Config config = MakeConfig(global);
   if (options.threads >= 0) config.Set("calibrate.threads=" + std::to_string(options.threads));
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path experiment = options.experiment;
   const bool in_experiment = !options.experiment.empty();
   if (in_experiment) {
@@ -252,7 +252,7 @@ Command AddCalibrateCommand(CLI::App& app, const GlobalOptions& global, std::ost
   command->add_option("--out", options->out, "Calibration to write");
   command->add_option("--report", options->report,
                       "report.json to write (default: next to --out in an experiment)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_option("--threads", options->threads, "Threads (0: every core; default: calibrate.threads)");
   return {command, [options, &global, &out] {
             return WithExperimentLock(options->experiment,

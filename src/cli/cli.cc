@@ -21,6 +21,15 @@ Config MakeConfig(const GlobalOptions& global) {
   return config;
 }
 
+CLI::Option* AddRigOption(CLI::App* command, std::string* rig) {
+  return command->add_option("--rig", *rig, "Rig description (default: the config's experiment.rig)");
+}
+
+RigSetup LoadCommandRig(const std::string& flag, Config& config) {
+  if (!flag.empty()) config.Set("experiment.rig=" + flag);
+  return LoadRigSetup(config.String("experiment.rig"));
+}
+
 int WithExperimentLock(const std::string& experiment, const std::function<int()>& run) {
   if (experiment.empty() || !std::filesystem::is_directory(experiment)) return run();
   const pipeline::ExperimentLock lock(experiment);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "df3d/io/config.h"
+#include "df3d/io/config_files.h"
 
 namespace df3d::cli {
 
@@ -23,6 +24,14 @@ struct GlobalOptions {
 
 // defaults <- --config files <- --set flags.
 Config MakeConfig(const GlobalOptions& global);
+
+// Adds --rig FILE to a subcommand that reads the rig description.
+CLI::Option* AddRigOption(CLI::App* command, std::string* rig);
+
+// The rig a subcommand runs on: `flag` (its --rig) when given, else the config's experiment.rig.
+// A given flag also becomes the config's experiment.rig, so that the settings the stage records
+// and the config it writes name the rig it ran on.
+RigSetup LoadCommandRig(const std::string& flag, Config& config);
 
 // A subcommand and what it does once the command line is parsed (returns the exit code).
 struct Command {

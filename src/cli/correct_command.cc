@@ -32,7 +32,7 @@ int RunCorrect(CorrectCommandOptions options, const GlobalOptions& global, std::
   const auto start = std::chrono::steady_clock::now();
   Config config = MakeConfig(global);
   if (options.threads >= 0) config.Set("correct.threads=" + std::to_string(options.threads));
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   const fs::path candidates_path = experiment / "df3d" / "pose2d" / "candidates.npy";
@@ -125,7 +125,7 @@ Command AddCorrectCommand(CLI::App& app, const GlobalOptions& global, std::ostre
                       "Calibration (default: the experiment's df3d/calibration/calibration.toml)");
   command->add_option("--annotations", options->annotations,
                       "Manual annotations (points2d.csv format): the only candidate of their heatmap");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_option("--threads", options->threads, "Threads (0: every core)");
   return {command, [options, &global, &out] {
             return WithExperimentLock(options->experiment, [&] { return RunCorrect(*options, global, out); });

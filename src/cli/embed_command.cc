@@ -244,7 +244,7 @@ int RunEmbed(EmbedCommandOptions options, const GlobalOptions& global, std::ostr
   }
   const bool two_d = features.kind == "2d";
   if (two_d && features.cameras.empty()) ThrowInputError("--features 2d needs --cameras (e.g. 1,2,3)");
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const std::map<std::string, std::string> groups =
       options.groups.empty() ? std::map<std::string, std::string>{} : ReadGroups(options.groups);
   std::vector<FeatureStream> streams;
@@ -331,7 +331,7 @@ Command AddEmbedCommand(CLI::App& app, const GlobalOptions& global, std::ostream
   command->add_option(
       "--groups", options->groups,
       "CSV with columns experiment,group (default: the name of each experiment's parent folder)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_option("--threads", options->threads, "Threads (0: every core)");
   return {command, [options, &global, &out] { return RunEmbed(*options, global, out); }};
 }

@@ -51,11 +51,11 @@ int RunDeepFly3dExport(const fs::path& experiment, const fs::path& out) {
 }
 
 int RunExport(const ExportOptions& options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
+  Config config = MakeConfig(global);
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   if (options.format == "deepfly3d") return RunDeepFly3dExport(experiment, options.out);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path dir =
       options.out.empty() ? experiment / "df3d" / "export" / options.format : fs::path(options.out);
   std::string trial = fs::absolute(experiment).lexically_normal().filename().string();
@@ -84,13 +84,13 @@ struct ImportOptions {
 };
 
 int RunImport(const ImportOptions& options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
+  Config config = MakeConfig(global);
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
   if (options.format != "dlc" && options.format != "sleap") {
     ThrowInputError("--format {}: expected dlc (CSV) or sleap (analysis HDF5)", options.format);
   }
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   std::vector<int> ids = options.cameras;
   if (!ids.empty()) {
     if (ids.size() != options.files.size()) {
@@ -155,7 +155,7 @@ Command AddExportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option("experiment", options->experiment, "Experiment folder")->required();
   command->add_option("--out", options->out,
                       "Folder (file for deepfly3d) to write; default df3d/export/<format>/");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   return {command, [options, &global, &out] { return RunExport(*options, global, out); }};
 }
 
@@ -173,7 +173,7 @@ Command AddImportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
                    "Camera ids of the files, in order (default: the number after 'cam' in each name)")
       ->delimiter(',');
   command->add_option("--track", options->track, "SLEAP: the track to take (default 0)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   return {command, [options, &global, &out] { return RunImport(*options, global, out); }};
 }
 

@@ -18,8 +18,8 @@ struct InfoOptions {
 };
 
 int RunInfo(const InfoOptions& options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  Config config = MakeConfig(global);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const Experiment e = DiscoverExperiment(options.experiment, setup.rig);
 
   std::string ids;
@@ -65,7 +65,7 @@ Command AddInfoCommand(CLI::App& app, const GlobalOptions& global, std::ostream&
                                          "Describe an experiment folder: cameras, frames, "
                                          "image size, source and the stages done");
   command->add_option("experiment", options->experiment, "Experiment folder (holding images/)")->required();
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   return {command, [options, &global, &out] { return RunInfo(*options, global, out); }};
 }
 

@@ -41,7 +41,7 @@ int RunPose2dCommand(const Pose2dCommandOptions& options, const GlobalOptions& g
   pose.options.output_dir = options.out;
   const fs::path model = ResolveModel(pose.model.string());
 
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   DiscoverOptions discover;
   discover.require_rig_size = false;
   const Experiment experiment = DiscoverExperiment(options.experiment, setup.rig, discover);
@@ -110,7 +110,7 @@ Command AddPose2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
   command->add_option(
       "--out", options->out,
       "Write here instead of the experiment's df3d/pose2d (a read-only experiment; no manifest entry)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   return {command, [options, &global, &out] {
             return WithExperimentLock(options->experiment,
                                       [&] { return RunPose2dCommand(*options, global, out); });

@@ -25,11 +25,10 @@ struct ReportCommandOptions {
 
 int RunReport(const ReportCommandOptions& options, const GlobalOptions& global, std::ostream& out) {
   Config config = MakeConfig(global);
-  if (!options.rig.empty()) config.Set("experiment.rig=" + options.rig);
   if (options.no_videos) config.Set("report.videos=false");
   const fs::path experiment = options.experiment;
   if (!fs::is_directory(experiment)) ThrowInputError("{}: no such experiment folder", experiment.string());
-  const RigSetup setup = LoadRigSetup(config.String("experiment.rig"));
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   report::ReportOptions report;
   report.videos = config.Bool("report.videos");
   report.video_frames = static_cast<int>(config.Int("report.video_frames"));
@@ -76,7 +75,7 @@ Command AddReportCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
                                          "joint angles and flagged frames; videos of the 2D and 3D pose");
   command->add_option("experiment", options->experiment, "Experiment folder (after df3d correct)")
       ->required();
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_flag("--no-videos", options->no_videos, "Skip video_2d.mp4 and video_3d.mp4 (report.videos)");
   return {command, [options, &global, &out] {
             return WithExperimentLock(options->experiment, [&] { return RunReport(*options, global, out); });

@@ -357,7 +357,7 @@ Command AddRunCommand(CLI::App& app, const GlobalOptions& global, std::ostream& 
       "--calibrate-together", options->calibrate_together,
       "Calibrate once from the detections of all the experiments (one rig and day) into this file, "
       "then use it for each; an existing file is reused");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_option("--threads", options->threads,
                       "Threads per experiment (default: every core, divided among the jobs)");
   return {command, [options, &global, &out] { return RunRun(*options, global, out); }};

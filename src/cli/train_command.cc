@@ -40,8 +40,8 @@ TrainingSet LoadSet(const std::vector<std::string>& experiments, const RigSetup&
 }
 
 int RunTrain(TrainCommandOptions options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  Config config = MakeConfig(global);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   if (options.data.empty()) ThrowInputError("train: no --data experiments");
   // Split by animal: without --val, the last experiment validates.
   if (options.validation.empty() && options.data.size() > 1) {
@@ -72,8 +72,8 @@ struct Eval2dOptions {
 };
 
 int RunEval2d(const Eval2dOptions& options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  Config config = MakeConfig(global);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path points = options.points2d.empty()
                               ? fs::path(options.experiment) / "df3d" / "pose2d" / "points2d.csv"
                               : fs::path(options.points2d);
@@ -105,8 +105,8 @@ struct LabelsOptions {
 };
 
 int RunLabels(LabelsOptions options, const GlobalOptions& global, std::ostream& out) {
-  const Config config = MakeConfig(global);
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  Config config = MakeConfig(global);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path exp = options.experiment;
   if (options.points3d.empty()) options.points3d = (exp / "df3d" / "pose3d" / "points3d.csv").string();
   if (options.calibration.empty())
@@ -143,7 +143,7 @@ Command AddLabelsCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
       ->capture_default_str();
   c->add_option("--min-cameras", o->labels.min_cameras, "Fewest cameras behind a joint")
       ->capture_default_str();
-  c->add_option("--rig", o->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(c, &o->rig);
   return {c, [o, &global, &out] { return RunLabels(*o, global, out); }};
 }
 
@@ -178,7 +178,7 @@ Command AddTrainCommand(CLI::App& app, const GlobalOptions& global, std::ostream
   c->add_option("--seed", o->train.seed, "Seed of the shuffling and augmentation")->capture_default_str();
   c->add_option("--name", o->train.name, "Name stored in the model");
   c->add_flag("--no-augment", o->no_augment, "No gamma, zoom or rotation");
-  c->add_option("--rig", o->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(c, &o->rig);
   return {c, [o, &global, &out] { return RunTrain(*o, global, out); }};
 }
 
@@ -192,7 +192,7 @@ Command AddEval2dCommand(CLI::App& app, const GlobalOptions& global, std::ostrea
                 "Labels, points2d.csv format (default: truth/points2d.csv, else df3d/labels/labels.csv)");
   c->add_option("--points2d", o->points2d, "Detections (default: df3d/pose2d/points2d.csv)");
   c->add_option("--threshold", o->threshold, "PCK threshold, pixels")->capture_default_str();
-  c->add_option("--rig", o->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(c, &o->rig);
   return {c, [o, &global, &out] { return RunEval2d(*o, global, out); }};
 }
 

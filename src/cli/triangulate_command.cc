@@ -35,7 +35,7 @@ int RunTriangulate(TriangulateCommandOptions options, const GlobalOptions& globa
     config.Set(fmt::format("triangulate.subset_threshold_px={}", options.subset_threshold_px));
   }
   if (options.threads >= 0) config.Set("triangulate.threads=" + std::to_string(options.threads));
-  const RigSetup setup = LoadRigSetup(options.rig.empty() ? config.String("experiment.rig") : options.rig);
+  const RigSetup setup = LoadCommandRig(options.rig, config);
   const fs::path experiment = options.experiment;
   const bool in_experiment = !options.experiment.empty();
   if (in_experiment) {
@@ -107,7 +107,7 @@ Command AddTriangulateCommand(CLI::App& app, const GlobalOptions& global, std::o
   command->add_option("--out", options->out, "points3d.csv to write");
   command->add_option("--subset-threshold", options->subset_threshold_px,
                       "Best camera subset above this reprojection error, px (0: every camera)");
-  command->add_option("--rig", options->rig, "Rig description (default: the config's experiment.rig)");
+  AddRigOption(command, &options->rig);
   command->add_option("--threads", options->threads, "Threads (0: every core)");
   return {command, [options, &global, &out] { return RunTriangulate(*options, global, out); }};
 }

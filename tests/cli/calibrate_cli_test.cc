@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "df3d/io/calibration.h"
+#include "df3d/io/config_files.h"
 #include "df3d/io/manifest.h"
 #include "df3d/util/atomic_file.h"
 #include "df3d/util/hash.h"
@@ -115,6 +116,29 @@ TEST(CalibrateCli, BadInputExitsWithTwoAndKeepsWhatWasThere) {
   EXPECT_TRUE(Contains(no_calibration.err, "none.toml: no such file")) << no_calibration.err;
 
   EXPECT_EQ(HashFile(calibration), before);
+}
+
+TEST(CorrectCli, RecordsTheRigGivenWithRig) {
+  // `--rig FILE` is the rig the stage ran on: the config it writes and the settings it records
+  // name that rig, so that `df3d info` (and `df3d run`) judge the stage by it.
+  testing::TempDir dir;
+  const fs::path exp = dir / "exp";
+  ASSERT_EQ(RunDf3d({"-q", "synth", "--out", exp.string(), "--frames", "3", "--detections", "candidates",
+                     "--seed", "2"})
+                .code,
+            0);
+  const fs::path rig = dir / "my_rig.toml";
+  testing::WriteFile(rig, ResolveConfig("rig_deepfly3d.toml").text + "\n# the lab's own copy\n");
+  const Result correct = RunDf3d({"-q", "correct", exp.string(), "--calibration",
+                                  (exp / "truth" / "calibration.toml").string(), "--rig", rig.string()});
+  ASSERT_EQ(correct.code, 0) << correct.err;
+  EXPECT_TRUE(Contains(ReadTextFile(exp / "df3d" / "config.toml"), "my_rig.toml"));
+  const Result with_rig = RunDf3d({"info", exp.string(), "--rig", rig.string()});
+  ASSERT_EQ(with_rig.code, 0) << with_rig.err;
+  EXPECT_TRUE(Contains(with_rig.out, "stages done: pose2d correct\n")) << with_rig.out;
+  const Result default_rig = RunDf3d({"info", exp.string()});
+  ASSERT_EQ(default_rig.code, 0) << default_rig.err;
+  EXPECT_TRUE(Contains(default_rig.out, "correct (stale:")) << default_rig.out;
 }
 
 TEST(CorrectCli, CorrectsAnExperimentAfterCalibration) {
