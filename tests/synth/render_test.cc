@@ -181,6 +181,27 @@ TEST_F(SynthOutline, MergesIntoThePartBehind) {
   EXPECT_LT(RingChange(both.image, alone.image, front, 0.3, 0.985, 0.998), 0.18);
 }
 
+TEST_F(SynthOutline, HairHidesBehindWhatIsNearer) {
+  // A small ball in front of the thorax's outline, between it and the camera: where it covers the
+  // hair, the image is the ball's alone.
+  Ellipsoid thorax = Ball(Eigen::Vector3d::Zero(), 0.8);
+  thorax.part = Part::kThorax;
+  const Eigen::Vector3d across = towards_camera_.cross(scene_.up).normalized();
+  const Eigen::Vector3d centre = towards_camera_ * 1.0 + across * 0.85;
+  const Eigen::Vector2d c = camera_.Project(centre);
+  const double pixels = camera_.intrinsics[0] * 0.12 / camera_.WorldToCamera(centre).z();
+  const cv::Rect inside(static_cast<int>(c.x() - 0.6 * pixels), static_cast<int>(c.y() - 0.6 * pixels),
+                        static_cast<int>(1.2 * pixels), static_cast<int>(1.2 * pixels));
+  // Without the ball, hair is drawn there.
+  ASSERT_GT(cv::countNonZero(Render({thorax}).image(inside)), 0);
+  scene_.ball_centre = centre;
+  scene_.ball_radius = 0.12;
+  const cv::Mat with = Render({thorax}).image, ball = Render({}).image;
+  cv::Mat change;
+  cv::absdiff(with(inside), ball(inside), change);
+  EXPECT_EQ(cv::countNonZero(change), 0);
+}
+
 TEST_F(SynthOutline, TheEyeFadesIntoTheHead) {
   // A compound eye bulging from the head shows no outline: at its rim it fades into the head
   // behind it over most of its face, where another part of the body keeps its face opaque.
