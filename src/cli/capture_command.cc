@@ -69,7 +69,6 @@ int ListDevices(std::ostream& out, bool fake) {
 
 int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std::ostream& out) {
   Config config = MakeConfig(global);
-  if (!o.rig.empty()) config.Set("experiment.rig=" + o.rig);
   if (o.list) return ListDevices(out, o.fake > 0);
   if (o.out.empty()) ThrowInputError("df3d capture: --out DIR is required");
   if (o.duration_s < 0) ThrowInputError("--duration {}: expected seconds > 0", o.duration_s);
@@ -77,8 +76,8 @@ int RunCapture(const CaptureCommandOptions& o, const GlobalOptions& global, std:
     ThrowInputError(
         "--duration and --protocol: give one (a single trial of --duration seconds, or the protocol)");
   }
+  const RigSetup setup = LoadCommandRig(o.rig, config);
   const std::string rig_name = config.String("experiment.rig");
-  const RigSetup setup = LoadRigSetup(rig_name);
   capture::CaptureOptions options = MakeCaptureOptions(config, o);
 
   // One trial of --duration seconds into --out, or the protocol's trials into --out/trial_NNN.
