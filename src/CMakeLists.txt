@@ -53,7 +53,7 @@ target_link_libraries(df3d_correct PUBLIC df3d_io PRIVATE df3d_warnings nlohmann
 
 # --- synth: synthetic fly, behaviours, renderer (tests, demos, benchmarks) ------
 add_library(df3d_synth STATIC
-  synth/background.cc synth/behaviour.cc synth/defocus.cc synth/detections.cc synth/fly.cc synth/recording.cc synth/render.cc synth/scene.cc synth/silhouette.cc
+  synth/background.cc synth/behaviour.cc synth/defocus.cc synth/detections.cc synth/fly.cc synth/recording.cc synth/render.cc synth/scene.cc synth/sensor.cc synth/silhouette.cc
   synth/synth.cc)
 target_link_libraries(df3d_synth
   PUBLIC df3d_io

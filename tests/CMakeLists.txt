@@ -30,6 +30,7 @@ df3d_test(synth silhouette LIBS df3d_synth)
 df3d_test(synth render LIBS df3d_synth)
 df3d_test(synth capsule LIBS df3d_synth)
 df3d_test(synth defocus LIBS df3d_synth)
+df3d_test(synth sensor LIBS df3d_synth)
 target_include_directories(synth_capsule_test PRIVATE ${CMAKE_SOURCE_DIR}/src/synth)
 target_include_directories(synth_silhouette_test PRIVATE ${CMAKE_SOURCE_DIR}/src/synth)
 

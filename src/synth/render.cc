@@ -23,9 +23,6 @@ constexpr double kSoftOutline = 0.35;
 // The compound eye, which bulges from the head's side, fades into the head behind it over most
 // of its face: the recordings show no outline of it.
 constexpr double kEyeOutline = 0.8;
-// The sensor's noise is drawn once per camera, over the image and this many more rows and
-// columns; each view takes a window of it (4,096 places: drawing it anew cost a tenth of a render).
-constexpr int kNoiseShifts = 64;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
 // The fine hair that stands out of the body's outline, as far as this beyond its surface (a
@@ -455,16 +452,16 @@ std::vector<StillEllipsoid> ShadeStill(const Camera& camera, const Scene& scene)
 }  // namespace
 
 CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const RenderOptions& options)
-    : camera_(camera), up_(scene.up), options_(options) {
+    : camera_(camera),
+      up_(scene.up),
+      options_(options),
+      sensor_(cv::Size(camera.width, camera.height), camera.id, options.noise) {
   background_shade_ = cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(kBackground));
   background_depth_ =
       cv::Mat(camera.height, camera.width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
   holder_ = DrawBackground(camera_, scene, background_shade_, background_depth_);
   lens_ = {FocusDepth(camera_, scene.fly), options.defocus_px_per_unit, options.max_defocus_px,
            options.blur_sigma_px};
-  noise_.create(camera.height + kNoiseShifts, camera.width + kNoiseShifts, CV_32FC1);
-  cv::RNG(0x6e015e + static_cast<std::uint64_t>(camera.id))
-      .fill(noise_, cv::RNG::NORMAL, 0.0, options.noise_sigma / 255.0);
   still_ = ShadeStill(camera_, scene);
   background_blurred_.create(background_shade_.size(), CV_32FC1);
   DefocusBuffers buffers;
@@ -488,11 +485,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
         cv::Rect(changed.x - reach, changed.y - reach, changed.width + 2 * reach, changed.height + 2 * reach),
         b.defocus, b.blurred);
   }
-  // The sensor's noise: a window of the camera's noise image, at a place the seed picks.
-  cv::RNG rng(seed * 0x9E3779B97F4A7C15ULL + 1);
-  const int dx = rng.uniform(0, kNoiseShifts), dy = rng.uniform(0, kNoiseShifts);
-  cv::add(b.blurred, noise_(cv::Rect(dx, dy, b.blurred.cols, b.blurred.rows)), b.blurred);
-  b.blurred.convertTo(b.image, CV_8UC1, 255.0);
+  sensor_.ReadOut(b.blurred, seed, b.image);
   return {b.image, b.depth};
 }
 

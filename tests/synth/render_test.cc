@@ -21,6 +21,9 @@ const RigSetup& Fly() {
   return setup;
 }
 
+// Without blur, defocus or noise.
+constexpr RenderOptions kSharp{.blur_sigma_px = 0.0, .noise = {.max_noise = 0.0}, .defocus_px_per_unit = 0.0};
+
 // The row where the holder ends at a column: the first from the top that is black.
 int HolderEdgeRow(const cv::Mat& image, int column) {
   for (int y = 0; y < image.rows; ++y)
@@ -98,8 +101,7 @@ class SynthOutline : public ::testing::Test {
   View Render(const std::vector<Ellipsoid>& balls) {
     scene_.fly.ellipsoids = balls;
     RenderBuffers buffers;
-    const View view =
-        CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0, 0.0}).Render(scene_.fly, 0, &buffers);
+    const View view = CameraRenderer(camera_, scene_, kSharp).Render(scene_.fly, 0, &buffers);
     return {view.image.clone(), view.depth.clone()};
   }
   // The mean grey of `image` over the pixels between fractions `inner` and `outer` of the
@@ -246,7 +248,7 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
   const Rig& rig = Fly().rig;
   const FlyModel fly(4);
   const FlyGeometry on_ball = fly.Geometry(fly.OnBall(StandingPose()));  // its abdomen lowered
-  const RenderOptions options{1.5, 3.0, 0.0, 0.0};
+  const RenderOptions options{.defocus_px_per_unit = 0.0, .max_defocus_px = 0.0};
   for (const int c : {1, 3}) {
     const Camera camera = TrueCameras(rig, 4).cameras[c];
     const Scene with_fly = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
@@ -279,9 +281,7 @@ class SynthLimb : public ::testing::Test {
   cv::Mat Render(const std::vector<Capsule>& segments) {
     scene_.fly.capsules = segments;
     RenderBuffers buffers;
-    return CameraRenderer(camera_, scene_, RenderOptions{0.0, 0.0, 0.0})
-        .Render(scene_.fly, 0, &buffers)
-        .image.clone();
+    return CameraRenderer(camera_, scene_, kSharp).Render(scene_.fly, 0, &buffers).image.clone();
   }
   // The projected radius at a point of the scene of a sphere of `radius` there.
   double Pixels(const Eigen::Vector3d& p, double radius) const {

@@ -11,14 +11,15 @@
 #include "df3d/geometry/camera.h"
 #include "df3d/synth/defocus.h"
 #include "df3d/synth/scene.h"
+#include "df3d/synth/sensor.h"
 
 namespace df3d::synth {
 
 struct RenderOptions {
   // Gaussian blur of the optics, pixels (0: none).
   double blur_sigma_px = 1.5;
-  // Sensor noise, grey levels (0: none).
-  double noise_sigma = 3.0;
+  // The sensor's noise, added as it reads the image out.
+  SensorNoise noise;
   // Depth of field: the Gaussian blur added per unit of depth (the calibration's units) in front
   // of or behind the plane a camera is focused on, px (0: all in focus). Each camera is focused
   // where its ray through the thorax's centre meets the fly as the scene holds it.
@@ -81,7 +82,7 @@ class CameraRenderer {
   cv::Mat background_shade_;
   cv::Mat background_depth_;
   cv::Mat background_blurred_;  // the background as the lens images it
-  cv::Mat noise_;               // the sensor's noise, a little larger than the image
+  Sensor sensor_;
   HolderView holder_;
   std::vector<StillEllipsoid> still_;  // the scene's thorax
 };
