@@ -122,22 +122,35 @@ double BallClearance(const std::vector<Ellipsoid>& ellipsoids, const Ball& ball)
 Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.09 * y, 0.08}; }
 Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.18 * y, 0.10}; }
 
-// `count` bristles of `length` on the upper two thirds of an ellipsoid, spread evenly (a golden
-// angle spiral), each leaning backwards from the surface normal; the same pattern on every fly,
-// as a fly's bristles are.
+// `count` bristles of `length` on the upper two thirds of an ellipsoid, each leaning backwards
+// from the surface normal and bending further back towards its tip (two segments), thin and
+// tapering; the same pattern on every fly, as a fly's bristles are. They are scattered (a
+// golden angle spiral, each place moved by a fixed pseudo-random amount), not in rows.
 void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Capsule>* bristles) {
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   const Eigen::Matrix3d normals = part.axes.inverse().transpose();
+  // A fixed pseudo-random number in [0, 1) per bristle and use.
+  const auto jitter = [](int k, double salt) {
+    const double v = std::sin(12.9898 * k + 78.233 * salt) * 43758.5453;
+    return v - std::floor(v);
+  };
   for (int k = 0; k < count; ++k) {
-    const double z = 1.0 - 1.3 * (k + 0.5) / count;  // from the top down to a third below the middle
+    // From the top down to a third below the middle.
+    const double z = std::clamp(1.0 - 1.3 * (k + jitter(k, 1.0)) / count, -0.3, 0.999);
     const double ring = std::sqrt(1.0 - z * z);
-    const Eigen::Vector3d unit(ring * std::cos(golden * k), ring * std::sin(golden * k), z);
+    const double angle = golden * k + 0.8 * (jitter(k, 2.0) - 0.5);
+    const Eigen::Vector3d unit(ring * std::cos(angle), ring * std::sin(angle), z);
     const Eigen::Vector3d base = part.centre + part.axes * unit;
     const Eigen::Vector3d normal = (normals * unit).normalized();
-    const Eigen::Vector3d direction = (normal - 1.2 * Eigen::Vector3d::UnitX()).normalized();
-    const double scale = 0.6 + 0.4 * std::abs(std::sin(7.3 * k));  // lengths differ
-    // Dark against the body, as the recordings' bristles are, and faint against the background.
-    bristles->push_back({base, base + length * scale * direction, 0.035 * length, Part::kBristle, 0.30});
+    const Eigen::Vector3d rising = (normal - 1.0 * Eigen::Vector3d::UnitX()).normalized();
+    const Eigen::Vector3d bent = (normal - 2.5 * Eigen::Vector3d::UnitX()).normalized();
+    const double half = 0.5 * length * (0.6 + 0.4 * jitter(k, 3.0));  // lengths differ
+    const double radius = 0.028 * length;
+    const Eigen::Vector3d middle = base + half * rising;
+    // Dark against the body, as the recordings' bristles are, and faint against the background;
+    // half opaque, thinner than a pixel (the renderer draws them by the share they cover).
+    bristles->push_back({base, middle, radius, Part::kBristle, 0.30, 0.7, 0.7});
+    bristles->push_back({middle, middle + half * bent, 0.7 * radius, Part::kBristle, 0.30, 0.7, 0.4});
   }
 }
 
@@ -295,8 +308,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     g.wings.push_back(
         {centre, third.axes * Eigen::Vector3d(1.6, 0.48, 0.10).asDiagonal(), Part::kWing, 0.62});
   }
-  AddBristles(thorax, 40, 0.16 * s, &g.bristles);
-  AddBristles(head_shape, 16, 0.10 * s, &g.bristles);
+  AddBristles(thorax, 26, 0.36 * s, &g.bristles);
+  AddBristles(head_shape, 14, 0.22 * s, &g.bristles);
   for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, &g.bristles);
   const auto legs = LegJoints(pose);
   for (std::size_t l = 0; l < legs.size(); ++l) {

@@ -28,6 +28,8 @@ constexpr double kLegRimOpacity = 0.3;
 // The fine hair that stands out of the body's outline, as far as this beyond its surface (a
 // fraction of each ellipsoid's axes).
 constexpr double kFringe = 0.12;
+// The least width a bristle is drawn with, px.
+constexpr double kBristleWidth = 1.5;
 
 // Primitives in camera coordinates, with what shading needs.
 struct CamEllipsoid {
@@ -384,16 +386,28 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   }
   for (const cv::Rect& box : ellipsoid_boxes) drawn |= box;
   for (const cv::Rect& box : capsule_boxes) drawn |= box;
+  // Bristles, thinner than the pixels they cross: each is drawn kBristleWidth wide where it is
+  // thinner, as opaque as the share of that width it covers, so that it shows as a faint line,
+  // not a broken one.
   for (const Capsule& bristle : fly.bristles) {
-    const CamCapsule hair = InCamera(camera, bristle);
+    const double pixels = camera.intrinsics[0] / camera.WorldToCamera(bristle.a).z();  // per unit
+    Capsule wide = bristle;
+    wide.radius = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
+    wide.taper = 1.0;
+    const CamCapsule hair = InCamera(camera, wide);
+    const Eigen::Vector3d base = hair.shape.a(), axis = hair.shape.b() - base;
+    const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
     const cv::Rect box = CapsuleFootprint(camera, hair);
     drawn |= box;
-    ForEachPixel(CapsuleSilhouette(camera, hair.shape.a(), hair.shape.b(), hair.shape.radius_a()), box,
-                 [&](int x, int y) {
-                   const Eigen::Vector3d unit_d = ray(x, y).normalized();
-                   const double t = hair.shape.Intersect(unit_d, nullptr);
-                   if (t > 0.0 && t * unit_d.z() < depth.at<float>(y, x)) shade.at<float>(y, x) = hair.albedo;
-                 });
+    ForEachPixel(CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius), box, [&](int x, int y) {
+      const Eigen::Vector3d unit_d = ray(x, y).normalized();
+      const double t = hair.shape.Intersect(unit_d, nullptr);
+      if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
+      const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+      const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
+      float& s = shade.at<float>(y, x);
+      s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
+    });
   }
   for (const Ellipsoid& wing : fly.wings) drawn |= DrawWing(camera, rotation, wing, shade, depth);
   return drawn & cv::Rect(0, 0, depth.cols, depth.rows);

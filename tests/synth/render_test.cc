@@ -358,5 +358,29 @@ TEST_F(SynthLimb, ItsJointsShowNoBrightKnob) {
   EXPECT_GT(brighter(Render({femur_apart, tibia_apart})), 8.0) << "the knob the test guards against";
 }
 
+TEST_F(SynthLimb, ABristleThinnerThanAPixelIsAnUnbrokenFaintLine) {
+  // A bristle a quarter of a pixel in radius, slanted across the view. Each pixel its axis
+  // crosses is drawn (it is widened to 1.5 px, as opaque as the share of that it covers), and
+  // the grey it adds in all is what its true width would add.
+  const Eigen::Vector3d a = -0.4 * across_, b = 0.4 * across_ + 0.15 * scene_.up;
+  const double radius = 0.25 / Pixels(a, 1.0);
+  scene_.fly.bristles = {{a, b, radius, Part::kBristle, 0.3, 0.7}};
+  const cv::Mat image = Render({});
+  const Eigen::Vector2d pa = camera_.Project(a), pb = camera_.Project(b);
+  const double length = (pb - pa).norm();
+  int gaps = 0;
+  for (double s = 2.0; s < length - 2.0; s += 0.5) {
+    const Eigen::Vector2d p = pa + s / length * (pb - pa);
+    gaps += image.at<unsigned char>(static_cast<int>(std::lround(p.y())),
+                                    static_cast<int>(std::lround(p.x()))) == 0;
+  }
+  EXPECT_EQ(gaps, 0);
+  double most = 0.0;
+  cv::minMaxLoc(image, nullptr, &most);
+  EXPECT_LT(most, 0.3 * 0.7 * 255.0 / 2.0) << "faint: a third of the drawn width is covered";
+  const double ink = cv::sum(image)[0], expected = 0.3 * 0.7 * 255.0 * 2.0 * 0.25 * length;
+  EXPECT_NEAR(ink, expected, 0.2 * expected);
+}
+
 }  // namespace
 }  // namespace df3d::synth
