@@ -11,7 +11,10 @@ tables, real (DeepFly3D's detections on the sample) against synthetic (the visib
   background (both ends of the cross-section dark); medians over legs, frames and cameras;
 - holder: per camera, the top 30 rows of frame 0 (the holder in every camera): mean and spread
   of the grey, how much faster it changes down the image than across it (horizontal streaks
-  make this large), and the share of saturated pixels (the lights' highlights).
+  make this large), and the share of saturated pixels (the lights' highlights);
+- sensor: the image's fine grain (the spread of what a 1 px Gaussian blur removes) over flat
+  areas of each grey band, frames 0 and 7 of every camera, noise and fine texture together; and
+  the black background (pixels never above 40 over frames 0-14): mean grey and spread over time.
 """
 import collections
 import pathlib
@@ -95,6 +98,35 @@ def holder(grey, rows=30):
     return top.mean(), top.std(), down / across, (top > 230).mean()
 
 
+GREY_BANDS = [(0, 10), (10, 40), (40, 65), (65, 90), (90, 115), (115, 140), (140, 165), (165, 205)]
+
+
+def grain(grey):
+    """Per grey band: the spread of the high-passed image over its flat pixels (None: < 200 of them)."""
+    local = ndimage.uniform_filter(grey, 5)
+    fine = grey - ndimage.gaussian_filter(grey, 1.0)
+    gy, gx = np.gradient(ndimage.gaussian_filter(grey, 2.0))
+    flat = np.hypot(gx, gy) < 1.0
+    spreads = []
+    for low, high in GREY_BANDS:
+        pick = flat & (local >= low) & (local < high)
+        spreads.append(fine[pick].std() if pick.sum() >= 200 else None)
+    return spreads
+
+
+def black_background(images, camera, frames):
+    """Mean grey and mean spread over time of the pixels never above 40 in `frames`."""
+    stack = np.stack([image(images, camera, f) for f in frames])
+    pick = stack.max(axis=0) < 40
+    return stack.mean(axis=0)[pick].mean(), stack.std(axis=0, ddof=1)[pick].mean()
+
+
+def mean_grain(images, frames):
+    spreads = [grain(image(images, camera, f)) for camera in range(7) for f in frames]
+    return [np.mean([s[b] for s in spreads if s[b] is not None]) if any(s[b] is not None for s in spreads)
+            else float("nan") for b in range(len(GREY_BANDS))]
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -119,6 +151,18 @@ def main():
         b = holder(image(synth / "images", camera, synth_frames[0]))
         print(f"{camera:>6} {a[0]:>6.1f}/{b[0]:<6.1f} {a[1]:>6.1f}/{b[1]:<6.1f} {a[2]:>6.2f}/{b[2]:<6.2f} "
               f"{a[3]:>7.3f}/{b[3]:<7.3f}")
+    print()
+    print("sensor: fine grain over flat areas by grey band (frames 0 and 7, all cameras), real / synthetic")
+    real_grain = mean_grain(sample / "images", (0, 7))
+    fake_grain = mean_grain(synth / "images", (synth_frames[0], synth_frames[min(7, len(synth_frames) - 1)]))
+    for (low, high), r, f in zip(GREY_BANDS, real_grain, fake_grain):
+        print(f"  grey {low:>3}-{high:<3} {r:6.2f} / {f:<6.2f}")
+    if len(synth_frames) >= 15:
+        print("black background (never above 40 over frames 0-14): mean grey, spread over time, real / synthetic")
+        for camera in range(7):
+            a = black_background(sample / "images", camera, range(15))
+            b = black_background(synth / "images", camera, synth_frames[:15])
+            print(f"{camera:>6} {a[0]:>6.2f}/{b[0]:<6.2f} {a[1]:>6.2f}/{b[1]:<6.2f}")
 
 
 if __name__ == "__main__":
