@@ -224,7 +224,7 @@ cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const E
 // ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
 // texture is computed once per pixel (once per camera for an ellipsoid that is exactly one of
 // `still`), then the hair standing out of its outline, the legs over it, then the bristles and
-// the wings.
+// the wings. On entry `surface` is -1 and `layers` 0 everywhere.
 // Returns a box that holds every pixel it drew.
 cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
                  const std::vector<StillEllipsoid>& still, RenderBuffers& b) {
@@ -232,11 +232,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   const PixelRays ray(camera);
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
   const Eigen::Vector3d up_cam = rotation * up;
-  surface.create(depth.rows, depth.cols, CV_16SC1);
-  surface.setTo(-1);
   ray_length.create(depth.rows, depth.cols, CV_64FC1);  // t of the nearest ellipsoid, where one is
-  b.layers.create(depth.rows, depth.cols, CV_8UC1);
-  b.layers.setTo(0);
   const auto nearer = [&](int x, int y, double z, int index) {
     float& d = depth.at<float>(y, x);
     if (!(z < d)) return false;
@@ -485,19 +481,37 @@ CameraRenderer::CameraRenderer(const Camera& camera, const Scene& scene, const R
 
 View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBuffers* buffers) const {
   RenderBuffers& b = *buffers;
-  background_shade_.copyTo(b.shade);
-  background_depth_.copyTo(b.depth);
+  // The background, and no fly: restored where the last render changed it, when that was this
+  // renderer's, or else everywhere.
+  const bool mine = !b.background_of.owner_before(identity_) && !identity_.owner_before(b.background_of) &&
+                    b.shade.size() == background_shade_.size();
+  const cv::Rect restore = mine ? b.dirty : cv::Rect(0, 0, camera_.width, camera_.height);
+  if (!mine) {
+    b.shade.create(background_shade_.size(), CV_32FC1);
+    b.depth.create(background_shade_.size(), CV_32FC1);
+    b.blurred.create(background_shade_.size(), CV_32FC1);
+    b.surface.create(background_shade_.size(), CV_16SC1);
+    b.layers.create(background_shade_.size(), CV_8UC1);
+  }
+  if (!restore.empty()) {
+    background_shade_(restore).copyTo(b.shade(restore));
+    background_depth_(restore).copyTo(b.depth(restore));
+    background_blurred_(restore).copyTo(b.blurred(restore));
+    b.surface(restore).setTo(-1);
+    b.layers(restore).setTo(0);
+  }
+  b.background_of = identity_;
+  b.dirty = cv::Rect();
   cv::Rect changed = DrawFly(camera_, fly, up_, still_, b);
   changed |= ReflectFly(holder_, b);  // after the fly, which it mirrors
   // Blurred as the lens images it where the fly changed the background, and as far around as
   // that blur reaches; elsewhere the background's blur holds.
-  background_blurred_.copyTo(b.blurred);
   if (!changed.empty()) {
     const int reach = DefocusReach(lens_);
-    BlurOutOfFocus(
-        b.shade, b.depth, lens_,
-        cv::Rect(changed.x - reach, changed.y - reach, changed.width + 2 * reach, changed.height + 2 * reach),
-        b.defocus, b.blurred);
+    const cv::Rect region(changed.x - reach, changed.y - reach, changed.width + 2 * reach,
+                          changed.height + 2 * reach);
+    BlurOutOfFocus(b.shade, b.depth, lens_, region, b.defocus, b.blurred);
+    b.dirty = region & cv::Rect(0, 0, camera_.width, camera_.height);
   }
   sensor_.ReadOut(b.blurred, seed, b.image);
   return {b.image, b.depth};

@@ -113,7 +113,8 @@ SynthSummary RunSynth(const SynthOptions& options) {
   truth.visible.assign(truth.pixel.size(), 0);
 
   // Render every view (or, without images, depth-test the joints' pixels only). Images and
-  // truth alone: (frame, camera) pairs in parallel; videos: one camera per thread, frames in order.
+  // truth alone: runs of one camera's frames in parallel; videos: one camera per thread, frames
+  // in order.
   ProgressBar progress("synth", static_cast<std::size_t>(frames) * cameras);
   const Scene still = MakeScene(fly.Geometry(StandingPose()), fly, body);
   std::vector<CameraRenderer> renderers;
@@ -132,8 +133,9 @@ SynthSummary RunSynth(const SynthOptions& options) {
     std::lock_guard lock(pool_mutex);
     pool.push_back(std::move(buffers));
   };
-  // Renders view (f, c), records the truth, and hands the image to `use`.
-  const auto render = [&](int f, int c, const std::function<void(const cv::Mat&)>& use) {
+  // Renders view (f, c) in `buffers`, records the truth, and hands the image to `use`.
+  const auto render = [&](int f, int c, RenderBuffers& buffers,
+                          const std::function<void(const cv::Mat&)>& use) {
     const Camera& camera = truth_cameras.cameras[c];
     const Scene scene = MakeScene(fly.Geometry(poses[f]), fly, body);
     if (!options.images) {
@@ -155,15 +157,13 @@ SynthSummary RunSynth(const SynthOptions& options) {
       progress.Advance();
       return;
     }
-    auto buffers = acquire();
-    const View view = renderers[c].Render(scene.fly, FrameSeed(options.seed, f, c), buffers.get());
+    const View view = renderers[c].Render(scene.fly, FrameSeed(options.seed, f, c), &buffers);
     for (int j = 0; j < truth.joints; ++j) {
       const std::size_t i = truth.Index(f, c, j);
       truth.pixel[i] = camera.Project(keypoints[f][j]);
       truth.visible[i] = IsVisible(camera, view.depth, keypoints[f][j], kVisibilityToleranceMm);
     }
     use(view.image);
-    release(std::move(buffers));
     progress.Advance();
   };
   int images_written = 0;
@@ -175,23 +175,33 @@ SynthSummary RunSynth(const SynthOptions& options) {
       cv::VideoWriter writer(file.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), rig.fps,
                              cv::Size(rig.image_width, rig.image_height), false);
       if (!writer.isOpened()) ThrowInputError("cannot write video {}", file.string());
+      auto buffers = acquire();
       for (int f = 0; f < frames; ++f) {
-        render(f, static_cast<int>(c), [&](const cv::Mat& image) { writer.write(image); });
+        render(f, static_cast<int>(c), *buffers, [&](const cv::Mat& image) { writer.write(image); });
       }
+      release(std::move(buffers));
       std::lock_guard lock(count_mutex);
       images_written += frames;
     });
   } else {
+    // In runs of kRun frames of one camera, so that a run's renders, which share their work
+    // images, restore only what the one before changed.
+    constexpr int kRun = 25;
+    const int runs = (frames + kRun - 1) / kRun;
     const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
-    ParallelFor(static_cast<std::size_t>(frames) * cameras, options.threads, [&](std::size_t k) {
-      const int f = static_cast<int>(k / cameras), c = static_cast<int>(k % cameras);
-      render(f, c, [&](const cv::Mat& image) {
-        if (!options.images) return;
-        const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
-        if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
-        std::lock_guard lock(count_mutex);
-        ++images_written;
-      });
+    ParallelFor(static_cast<std::size_t>(runs) * cameras, options.threads, [&](std::size_t k) {
+      const int c = static_cast<int>(k % cameras), first = static_cast<int>(k / cameras) * kRun;
+      auto buffers = acquire();
+      for (int f = first; f < std::min(frames, first + kRun); ++f) {
+        render(f, c, *buffers, [&](const cv::Mat& image) {
+          if (!options.images) return;
+          const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
+          if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
+          std::lock_guard lock(count_mutex);
+          ++images_written;
+        });
+      }
+      release(std::move(buffers));
     });
   }
   progress.Finish();

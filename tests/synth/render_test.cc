@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "df3d/io/config_files.h"
+#include "df3d/synth/behaviour.h"
 #include "df3d/synth/fly.h"
 #include "df3d/synth/scene.h"
 
@@ -239,6 +240,34 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
   };
   EXPECT_GT(band(with, over - 20), band(without, over - 20) + 30.0) << "over the fly";
   EXPECT_NEAR(band(with, 10), band(without, 10), 2.0) << "at the image's left edge, far from it";
+}
+
+TEST(SynthRender, ReusedBuffersRenderAsFreshOnes) {
+  // Buffers restore only what their last render changed when it was the same renderer's. A
+  // walking fly's frames, and a frame without it, rendered one after another in the same
+  // buffers by camera 1, then camera 5, then camera 1 again (its renderer made anew), each
+  // compared with a render into fresh buffers: image and depth the same, byte for byte.
+  const Rig& rig = Fly().rig;
+  const FlyModel fly(6);
+  const BodyFrame body = AnimalFrame(rig);
+  std::vector<FlyGeometry> frames;
+  for (const FlyPose& pose : GeneratePoses(PlanBehaviour(Behaviour::kForward, 4, rig.fps, 6), rig.fps, 6))
+    frames.push_back(MakeScene(fly.Geometry(pose), fly, body).fly);
+  frames.insert(frames.begin() + 2, FlyGeometry{});
+  const Scene still = MakeScene(fly.Geometry(StandingPose()), fly, body);
+  const CameraGroup cameras = TrueCameras(rig, 6);
+  RenderBuffers reused;
+  for (const int c : {1, 5, 1}) {
+    const CameraRenderer renderer(cameras.cameras[c], still, RenderOptions{});
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      RenderBuffers fresh;
+      const View expected = renderer.Render(frames[f], f, &fresh);
+      const View view = renderer.Render(frames[f], f, &reused);
+      ASSERT_EQ(cv::norm(view.image, expected.image, cv::NORM_INF), 0.0) << "camera " << c << ", frame " << f;
+      const cv::Mat same = view.depth == expected.depth;
+      ASSERT_EQ(cv::countNonZero(same), same.total()) << "camera " << c << ", frame " << f;
+    }
+  }
 }
 
 TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 #include <optional>
@@ -34,7 +35,9 @@ struct View {
       depth;  // CV_32FC1: depth along the optical axis of the nearest fly or ball surface, +inf where none
 };
 
-// Images a render works in, kept between renders so that their memory is reused.
+// Images a render works in, kept between renders so that their memory is reused. A render
+// restores only what the last one changed where that was by the same renderer, so their images
+// must not be written by anyone else.
 struct RenderBuffers {
   cv::Mat shade, depth, surface, ray_length, blurred, image;
   cv::Mat layers;            // how many of the body's ellipsoids each pixel's ray meets
@@ -42,6 +45,10 @@ struct RenderBuffers {
   std::vector<int> touched;  // the pixels (y * cols + x) a limb wrote in `limb`
   cv::Mat reflection;        // the fly mirrored in the holder, over the rows above the holder's edge
   DefocusBuffers defocus;
+  // The renderer whose background shade, depth and blurred hold outside `dirty` (and surface
+  // -1, layers 0): the last to render into them.
+  std::weak_ptr<const int> background_of;
+  cv::Rect dirty;
 };
 
 // The tether holder as a camera sees it.
@@ -85,6 +92,8 @@ class CameraRenderer {
   Sensor sensor_;
   HolderView holder_;
   std::vector<StillEllipsoid> still_;  // the scene's thorax
+  // Who RenderBuffers::background_of names: shared by copies, which draw the same background.
+  std::shared_ptr<const int> identity_ = std::make_shared<const int>(0);
 };
 
 // Renders the scene as `camera` sees it (its distortion is ignored: synthetic cameras have none).
