@@ -255,8 +255,8 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   for (const Capsule& c : fly.capsules) {
     capsules.push_back(InCamera(camera, c));
     capsule_boxes.push_back(CapsuleFootprint(camera, capsules.back()));
-    capsule_silhouettes.emplace_back(camera, capsules.back().shape.a(), capsules.back().shape.b(),
-                                     c.radius);  // the wider end
+    const RayCapsule& shape = capsules.back().shape;
+    capsule_silhouettes.emplace_back(camera, shape.a(), shape.b(), shape.radius_a(), shape.radius_b());
   }
   const int first_capsule = static_cast<int>(ellipsoids.size());
   // Those computed once (the same footprint), at their footprint's pixel.
@@ -395,15 +395,16 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
     const cv::Rect box = CapsuleFootprint(camera, hair);
     drawn |= box;
-    ForEachPixel(CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius), box, [&](int x, int y) {
-      const Eigen::Vector3d unit_d = ray(x, y).normalized();
-      const double t = hair.shape.Intersect(unit_d, nullptr);
-      if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
-      const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
-      const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
-      float& s = shade.at<float>(y, x);
-      s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
-    });
+    ForEachPixel(
+        CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius, wide.radius), box, [&](int x, int y) {
+          const Eigen::Vector3d unit_d = ray(x, y).normalized();
+          const double t = hair.shape.Intersect(unit_d, nullptr);
+          if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
+          const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+          const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
+          float& s = shade.at<float>(y, x);
+          s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
+        });
   }
   for (const Ellipsoid& wing : fly.wings) drawn |= DrawWing(camera, rotation, wing, shade, depth);
   return drawn & cv::Rect(0, 0, depth.cols, depth.rows);

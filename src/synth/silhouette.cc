@@ -104,9 +104,9 @@ ColumnSpan EllipsoidSilhouette::Row(int y, const cv::Rect& box) const {
 }
 
 CapsuleSilhouette::CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                     double radius) {
-  const std::optional<SphereImage> sa = ImageOfSphere(camera, a, radius);
-  const std::optional<SphereImage> sb = ImageOfSphere(camera, b, radius);
+                                     double radius_a, double radius_b) {
+  const std::optional<SphereImage> sa = ImageOfSphere(camera, a, radius_a);
+  const std::optional<SphereImage> sb = ImageOfSphere(camera, b, radius_b);
   bounded_ = sa && sb;
   if (!bounded_) return;
   a_ = {sa->u, sa->v};
@@ -114,25 +114,36 @@ CapsuleSilhouette::CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d
   // A point c + e of an end sphere (|e| <= r) projects within r (z + |c_xy|) / (z (z - r)) of
   // the projection of c (normalised coordinates, z = c.z): two pixels of margin on top.
   const double f = std::max(camera.intrinsics[0], camera.intrinsics[1]);
-  const auto image_radius = [&](const Eigen::Vector3d& c) {
-    return f * radius * (c.z() + c.head<2>().norm()) / (c.z() * (c.z() - radius)) + 2.0;
+  const auto image_radius = [&](const Eigen::Vector3d& c, double r) {
+    return f * r * (c.z() + c.head<2>().norm()) / (c.z() * (c.z() - r)) + 2.0;
   };
-  radius_px_ = std::max(image_radius(a), image_radius(b));
+  radius_a_px_ = image_radius(a, radius_a);
+  radius_b_px_ = image_radius(b, radius_b);
 }
 
 ColumnSpan CapsuleSilhouette::Row(int y, const cv::Rect& box) const {
   if (!bounded_) return ToColumns(box.x, box.x + box.width, box);
-  // The pixels within the radius of the segment: the two end discs and the band between them.
-  Interval row = DiscRow(a_, radius_px_, y);
-  row.Hull(DiscRow(b_, radius_px_, y));
+  // The hull of the two end discs: the discs, and the band between their outer tangents.
+  const double ra = radius_a_px_, rb = radius_b_px_;
+  Interval row = DiscRow(a_, ra, y);
+  row.Hull(DiscRow(b_, rb, y));
   const Eigen::Vector2d axis = b_ - a_;
   const double length = axis.norm();
-  if (length > 1e-9) {
+  if (length > std::abs(ra - rb) + 1e-9) {  // else one disc holds the other
+    // In coordinates along the axis (s, from a) and across it (q), both linear in x - a.x: the
+    // tangents are q cos + s sin = +-ra (sin = (ra - rb) / length); they touch the discs at
+    // s = ra sin and length + rb sin, between which (and the axis' ends) the band lies.
+    constexpr double kInf = std::numeric_limits<double>::infinity();
     const Eigen::Vector2d along = axis / length;
+    const double sine = (ra - rb) / length, cosine = std::sqrt(1.0 - sine * sine);
     const double dy = y - a_.y();
-    // Along the axis within [0, length], across it within the radius; both linear in x - a.x.
-    Interval band = Intersect(Between(along.x(), along.y() * dy, 0.0, length),
-                              Between(-along.y(), along.x() * dy, -radius_px_, radius_px_));
+    // s = along.x X + along.y dy, q = -along.y X + along.x dy, X = x - a.x.
+    Interval band =
+        Between(along.x(), along.y() * dy, std::min(0.0, ra * sine), length + std::max(0.0, rb * sine));
+    for (const double side : {1.0, -1.0}) {
+      band = Intersect(band, Between(-side * along.y() * cosine + along.x() * sine,
+                                     (side * along.x() * cosine + along.y() * sine) * dy, -kInf, ra));
+    }
     if (!band.Empty()) row.Hull({band.lo + a_.x(), band.hi + a_.x()});
   }
   return ToColumns(row.lo, row.hi, box);

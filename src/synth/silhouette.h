@@ -33,19 +33,20 @@ class EllipsoidSilhouette {
   double fx_, fy_, cx_, cy_;
 };
 
-// The silhouette of the capsule of `radius` around the segment a-b (camera coordinates),
-// bounded by the pixels within a radius of the projected segment: each end sphere's image lies
-// inside a disc around its projected centre, and the capsule's image (the hull of the spheres')
-// inside the hull of the two discs.
+// The silhouette of the capsule around the segment a-b (camera coordinates) whose radius goes
+// from radius_a at a to radius_b at b (the hull of the two end spheres): each end sphere's image
+// lies inside a disc around its projected centre, and the capsule's image inside the hull of the
+// two discs.
 class CapsuleSilhouette {
  public:
-  CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius);
+  CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius_a,
+                    double radius_b);
   ColumnSpan Row(int y, const cv::Rect& box) const;
 
  private:
-  Eigen::Vector2d a_, b_;  // the ends in pixels
-  double radius_px_;
-  bool bounded_;  // false when an end reaches behind the camera: every column of the box
+  Eigen::Vector2d a_, b_;             // the ends in pixels
+  double radius_a_px_, radius_b_px_;  // their discs'
+  bool bounded_;                      // false when an end reaches behind the camera: every column of the box
 };
 
 }  // namespace df3d::synth

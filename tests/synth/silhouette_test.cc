@@ -2,6 +2,8 @@
 // the spans are close to the primitive's image, checked against rays cast at every pixel.
 #include "silhouette.h"
 
+#include "capsule.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -87,12 +89,16 @@ TEST(Silhouette, CapsuleSpansHoldEveryHitAndLittleElse) {
   const Camera camera = RigLikeCamera();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  for (int trial = 0; trial < 12; ++trial) {
-    // A leg segment: 0.2-0.8 mm long, 0.02-0.07 mm thick, any direction.
+  int spare_tapered = 0, spare_untapered = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    // A leg segment: 0.2-0.8 mm long, 0.02-0.07 mm thick, any direction; from the 13th on,
+    // tapering to 0.3-1 of that (the hull of the two end spheres, as the renderer's capsules).
     const Eigen::Vector3d a(0.5 * unit(rng), 0.2 * unit(rng), 118.0 + unit(rng));
     const Eigen::Vector3d b = a + (0.5 + 0.3 * unit(rng)) * Eigen::Vector3d::Random().normalized();
     const double radius = 0.045 + 0.025 * unit(rng);
-    const CapsuleSilhouette silhouette(camera, a, b, radius);
+    const double radius_b = trial < 12 ? radius : radius * (0.65 + 0.35 * unit(rng));
+    const CapsuleSilhouette silhouette(camera, a, b, radius, radius_b);
+    const RayCapsule capsule(a, b, radius, radius_b);
     // Rays are cast within a wide margin around the projected ends.
     const auto pixel = [&](const Eigen::Vector3d& p) {
       return cv::Point2d(16000.0 * p.x() / p.z() + 470.0, 16100.0 * p.y() / p.z() + 250.0);
@@ -101,19 +107,23 @@ TEST(Silhouette, CapsuleSpansHoldEveryHitAndLittleElse) {
     const int margin = static_cast<int>(3.0 * 16100.0 * radius / 117.0) + 10;
     const cv::Rect wide(region.x - margin, region.y - margin, region.width + 2 * margin,
                         region.height + 2 * margin);
-    const Coverage c = Compare(camera, silhouette, wide, [&](const Eigen::Vector3d& d) {
-      // The ray comes within the radius of the segment (sampled finely along it).
-      for (int k = 0; k <= 400; ++k) {
-        const Eigen::Vector3d q = a + (b - a) * (k / 400.0);
-        if ((q - q.dot(d) * d).norm() <= radius) return true;
-      }
-      return false;
-    });
+    const Coverage c = Compare(camera, silhouette, wide,
+                               [&](const Eigen::Vector3d& d) { return capsule.Intersect(d, nullptr) > 0.0; });
     ASSERT_GT(c.hits, 100) << "trial " << trial;
     EXPECT_EQ(c.missed_hits, 0) << "trial " << trial;
     // The bounding rectangles the renderer used before were several times the capsule's area.
     EXPECT_LT(c.spare, 1.5 * c.hits) << "trial " << trial;
+    if (radius_b < radius) {
+      // A tapered one's silhouette narrows with it: fewer spare pixels than the silhouette of
+      // the untapered capsule around it.
+      const CapsuleSilhouette untapered(camera, a, b, radius, radius);
+      spare_tapered += c.spare;
+      spare_untapered += Compare(camera, untapered, wide, [&](const Eigen::Vector3d& d) {
+                           return capsule.Intersect(d, nullptr) > 0.0;
+                         }).spare;
+    }
   }
+  EXPECT_LT(spare_tapered, 0.85 * spare_untapered);
 }
 
 TEST(Silhouette, PrimitivesBehindTheCameraHaveNoFootprint) {
