@@ -38,6 +38,7 @@ struct CamEllipsoid {
   Part part;
   double albedo;
   Eigen::Vector3d unit_centre;  // inverse * centre
+  double reach;                 // its largest semi-axis: a sphere this large around the centre holds it
 };
 
 struct CamCapsule {
@@ -71,7 +72,7 @@ double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
   const Eigen::Vector3d centre = camera.WorldToCamera(e.centre);
   const Eigen::Matrix3d inverse = (rotation * e.axes).inverse();
-  return {centre, inverse, e.part, e.albedo, inverse * centre};
+  return {centre, inverse, e.part, e.albedo, inverse * centre, e.axes.colwise().norm().maxCoeff()};
 }
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
@@ -79,8 +80,8 @@ CamCapsule InCamera(const Camera& camera, const Capsule& c) {
           c.albedo, c.opacity, c.limb};
 }
 
-cv::Rect EllipsoidFootprint(const Camera& camera, const Ellipsoid& e, const CamEllipsoid& ce) {
-  return Footprint(camera, ce.centre, e.axes.colwise().norm().maxCoeff());
+cv::Rect EllipsoidFootprint(const Camera& camera, const CamEllipsoid& ce) {
+  return Footprint(camera, ce.centre, ce.reach);
 }
 
 cv::Rect CapsuleFootprint(const Camera& camera, const CamCapsule& cc) {
@@ -169,10 +170,10 @@ const StillEllipsoid* FindStill(const std::vector<StillEllipsoid>& still, const 
 // nothing of the fly is (`surface` -1), a fuzz of fine radial streaks, densest at the surface and
 // thinning out to kFringe beyond it, blended over what is there unless that is nearer.
 // Returns the box it may have drawn in.
-cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, double max_axis, const cv::Mat& surface,
-                    const cv::Mat& depth, cv::Mat& shade) {
+cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& surface, const cv::Mat& depth,
+                    cv::Mat& shade) {
   const Eigen::Matrix3d grown = e.inverse / (1.0 + kFringe);
-  const cv::Rect box = Footprint(camera, e.centre, max_axis * (1.0 + kFringe));
+  const cv::Rect box = Footprint(camera, e.centre, e.reach * (1.0 + kFringe));
   const EllipsoidSilhouette silhouette(camera, e.centre, grown);
   const PixelRays ray(camera);
   ForEachPixel(silhouette, box, [&](int x, int y) {
@@ -199,7 +200,7 @@ cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const E
                   cv::Mat& shade, const cv::Mat& depth) {
   constexpr double kOpacity = 0.18;
   const CamEllipsoid wing = InCamera(camera, rotation, sheet);
-  const cv::Rect box = EllipsoidFootprint(camera, sheet, wing);
+  const cv::Rect box = EllipsoidFootprint(camera, wing);
   const EllipsoidSilhouette silhouette(camera, wing.centre, wing.inverse);
   const PixelRays ray(camera);
   ForEachPixel(silhouette, box, [&](int x, int y) {
@@ -246,7 +247,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   std::vector<EllipsoidSilhouette> ellipsoid_silhouettes;
   for (const Ellipsoid& e : fly.ellipsoids) {
     ellipsoids.push_back(InCamera(camera, rotation, e));
-    ellipsoid_boxes.push_back(EllipsoidFootprint(camera, e, ellipsoids.back()));
+    ellipsoid_boxes.push_back(EllipsoidFootprint(camera, ellipsoids.back()));
     ellipsoid_silhouettes.emplace_back(camera, ellipsoids.back().centre, ellipsoids.back().inverse);
   }
   std::vector<CamCapsule> capsules;
@@ -327,8 +328,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   for (int k = 0; k < first_capsule; ++k) {
     const Part part = ellipsoids[k].part;
     if (part != Part::kThorax && part != Part::kHead && part != Part::kAbdomen) continue;
-    const double max_axis = fly.ellipsoids[k].axes.colwise().norm().maxCoeff();
-    drawn |= DrawFringe(camera, ellipsoids[k], max_axis, surface, depth, shade);
+    drawn |= DrawFringe(camera, ellipsoids[k], surface, depth, shade);
   }
   // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
   // that a leg over the body shows as a faint outline and one over the background as a soft
@@ -439,7 +439,7 @@ std::vector<StillEllipsoid> ShadeStill(const Camera& camera, const Scene& scene)
   for (const Ellipsoid& e : scene.fly.ellipsoids) {
     if (e.part != Part::kThorax) continue;  // (the head and abdomen move)
     const CamEllipsoid ce = InCamera(camera, rotation, e);
-    StillEllipsoid s{e, EllipsoidFootprint(camera, e, ce), {}, {}, {}};
+    StillEllipsoid s{e, EllipsoidFootprint(camera, ce), {}, {}, {}};
     s.t = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(-1.0));
     s.opacity = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(0.0));
     s.grey = cv::Mat(s.box.size(), CV_64FC1, cv::Scalar(0.0));
@@ -528,7 +528,7 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
   const Eigen::Matrix3d rotation = camera_.RotationMatrix();
   for (const Ellipsoid& e : fly.ellipsoids) {
     const CamEllipsoid ce = InCamera(camera_, rotation, e);
-    const cv::Rect box = EllipsoidFootprint(camera_, e, ce);
+    const cv::Rect box = EllipsoidFootprint(camera_, ce);
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
       const Eigen::Vector3d d = ray(pixels[k].x, pixels[k].y);
