@@ -501,7 +501,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
     b.surface(restore).setTo(-1);
     b.layers(restore).setTo(0);
   }
-  b.background_of = identity_;
+  b.background_of.reset();  // until this render is done: one that throws leaves them unknown
   b.dirty = cv::Rect();
   cv::Rect changed = DrawFly(camera_, fly, up_, still_, b);
   changed |= ReflectFly(holder_, b);  // after the fly, which it mirrors
@@ -514,6 +514,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
     BlurOutOfFocus(b.shade, b.depth, lens_, region, b.defocus, b.blurred);
     b.dirty = region & cv::Rect(0, 0, camera_.width, camera_.height);
   }
+  b.background_of = identity_;
   sensor_.ReadOut(b.blurred, seed, b.image);
   return {b.image, b.depth};
 }

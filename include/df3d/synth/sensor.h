@@ -4,7 +4,6 @@
 
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
-#include <vector>
 
 namespace df3d::synth {
 
