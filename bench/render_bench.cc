@@ -1,8 +1,9 @@
 // Where the synthetic renderer's time goes, per image: the fly drawn over the background (ray
 // casting and shading, and the blur of the box it changed: a render less the render of an empty
 // fly), of which the lenses' depth of field (a render less one with all in focus), the rest of a
-// render (the background copied, sensor noise, 8-bit conversion), and JPEG encoding as `df3d
-// synth` writes it. One thread; each figure is the minimum over the rounds of the mean over the
+// render (the render of an empty fly: the sensor's noise and 8-bit conversion), and JPEG encoding
+// as `df3d synth` writes it. A frame's render restores what the frame before changed, as in
+// `df3d synth`. One thread; each figure is the minimum over the rounds of the mean over the
 // frames, so that a busy shared machine inflates it least.
 //
 //   df3d_render_bench [FRAMES [ROUNDS [SEED]]]
@@ -54,7 +55,9 @@ int main(int argc, char** argv) {
     in_focus.defocus_px_per_unit = 0.0;
     const synth::CameraRenderer flat(camera, still, in_focus);
     const synth::FlyGeometry nothing;
-    synth::RenderBuffers buffers;
+    // Each renderer its own buffers, as `df3d synth` renders a camera's frames in a row: a
+    // render restores what the one before it changed.
+    synth::RenderBuffers buffers, empty_buffers, flat_buffers;
     std::vector<uchar> encoded;
     double best_empty = std::numeric_limits<double>::infinity(), best_all = best_empty,
            best_jpeg = best_empty, best_flat = best_empty;
@@ -62,13 +65,13 @@ int main(int argc, char** argv) {
       Clock::duration empty_time{}, all_time{}, jpeg_time{}, flat_time{};
       for (int f = 0; f < frames; ++f) {
         const auto t0 = Clock::now();
-        renderer.Render(nothing, f, &buffers);
+        renderer.Render(nothing, f, &empty_buffers);
         const auto t1 = Clock::now();
         const synth::View view = renderer.Render(scenes[f].fly, f, &buffers);
         const auto t2 = Clock::now();
         cv::imencode(".jpg", view.image, encoded, jpeg);
         const auto t3 = Clock::now();
-        flat.Render(scenes[f].fly, f, &buffers);
+        flat.Render(scenes[f].fly, f, &flat_buffers);
         flat_time += Clock::now() - t3;
         empty_time += t1 - t0;
         all_time += t2 - t1;
