@@ -148,7 +148,7 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
     const double radius = 0.028 * length;
     const Eigen::Vector3d middle = base + half * rising;
     // Dark against the body, as the recordings' bristles are, and faint against the background;
-    // half opaque, thinner than a pixel (the renderer draws them by the share they cover).
+    // 70 % opaque, thinner than a pixel (the renderer draws them by the share they cover).
     bristles->push_back({base, middle, radius, Part::kBristle, 0.30, 0.7, 0.7});
     bristles->push_back({middle, middle + half * bent, 0.7 * radius, Part::kBristle, 0.30, 0.7, 0.4});
   }
