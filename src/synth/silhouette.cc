@@ -112,10 +112,11 @@ CapsuleSilhouette::CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d
   a_ = {sa->u, sa->v};
   b_ = {sb->u, sb->v};
   // A point c + e of an end sphere (|e| <= r) projects within r (z + |c_xy|) / (z (z - r)) of
-  // the projection of c (normalised coordinates, z = c.z): two pixels of margin on top.
+  // the projection of c (normalised coordinates, z = c.z): half a pixel of margin on top (the
+  // columns take one or two more).
   const double f = std::max(camera.intrinsics[0], camera.intrinsics[1]);
   const auto image_radius = [&](const Eigen::Vector3d& c, double r) {
-    return f * r * (c.z() + c.head<2>().norm()) / (c.z() * (c.z() - r)) + 2.0;
+    return f * r * (c.z() + c.head<2>().norm()) / (c.z() * (c.z() - r)) + 0.5;
   };
   radius_a_px_ = image_radius(a, radius_a);
   radius_b_px_ = image_radius(b, radius_b);
