@@ -484,8 +484,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   RenderBuffers& b = *buffers;
   // The background, and no fly: restored where the last render changed it, when that was this
   // renderer's, or else everywhere.
-  const bool mine = !b.background_of.owner_before(identity_) && !identity_.owner_before(b.background_of) &&
-                    b.shade.size() == background_shade_.size();
+  const bool mine = !b.background_of.owner_before(identity_) && !identity_.owner_before(b.background_of);
   const cv::Rect restore = mine ? b.dirty : cv::Rect(0, 0, camera_.width, camera_.height);
   if (!mine) {
     b.shade.create(background_shade_.size(), CV_32FC1);

@@ -266,6 +266,13 @@ TEST(SynthRender, ReusedBuffersRenderAsFreshOnes) {
       ASSERT_EQ(cv::norm(view.image, expected.image, cv::NORM_INF), 0.0) << "camera " << c << ", frame " << f;
       const cv::Mat same = view.depth == expected.depth;
       ASSERT_EQ(cv::countNonZero(same), same.total()) << "camera " << c << ", frame " << f;
+      // What the next render restores: the fly's part of the image, not the whole of it.
+      if (frames[f].ellipsoids.empty()) {
+        EXPECT_TRUE(reused.dirty.empty()) << "camera " << c << ", frame " << f;
+      } else {
+        EXPECT_GT(reused.dirty.area(), 0) << "camera " << c << ", frame " << f;
+        EXPECT_LT(reused.dirty.area(), view.image.total()) << "camera " << c << ", frame " << f;
+      }
     }
   }
 }
@@ -409,6 +416,21 @@ TEST_F(SynthLimb, ABristleThinnerThanAPixelIsAnUnbrokenFaintLine) {
   EXPECT_LT(most, 0.3 * 0.7 * 255.0 / 2.0) << "faint: a third of the drawn width is covered";
   const double ink = cv::sum(image)[0], expected = 0.3 * 0.7 * 255.0 * 2.0 * 0.25 * length;
   EXPECT_NEAR(ink, expected, 0.2 * expected);
+  // Tapering to 0.4 of its radius, it adds about half as much grey over its last fifth as over
+  // its first: (1 - 0.6 x 0.9) / (1 - 0.6 x 0.1).
+  scene_.fly.bristles[0].taper = 0.4;
+  const cv::Mat tapered = Render({});
+  double first = 0.0, last = 0.0;
+  const Eigen::Vector2d along = (pb - pa) / length;
+  for (int y = 0; y < tapered.rows; ++y) {
+    for (int x = 0; x < tapered.cols; ++x) {
+      const double s = (Eigen::Vector2d(x, y) - pa).dot(along) / length;
+      if (s < 0.2) first += tapered.at<unsigned char>(y, x);
+      if (s > 0.8) last += tapered.at<unsigned char>(y, x);
+    }
+  }
+  ASSERT_GT(first, 0.0);
+  EXPECT_NEAR(last / first, 0.46 / 0.94, 0.12);
 }
 
 }  // namespace
