@@ -174,9 +174,9 @@ cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& 
                     cv::Mat& shade) {
   const Eigen::Matrix3d grown = e.inverse / (1.0 + kFringe);
   const cv::Rect box = Footprint(camera, e.centre, e.reach * (1.0 + kFringe));
-  const EllipsoidSilhouette silhouette(camera, e.centre, grown);
+  const EllipsoidSilhouette silhouette(camera, e.centre, grown), inside(camera, e.centre, e.inverse);
   const PixelRays ray(camera);
-  ForEachPixel(silhouette, box, [&](int x, int y) {
+  const auto draw = [&](int x, int y) {
     if (surface.at<std::int16_t>(y, x) >= 0) return;
     // The ray's closest approach to the centre, in the unit sphere's coordinates.
     const Eigen::Vector3d d = ray(x, y), md = e.inverse * d;
@@ -189,7 +189,15 @@ cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& 
     const double opacity = std::min(1.0, 2.0 * streak2 * streak2 * (1.0 - beyond));
     float& s = shade.at<float>(y, x);
     s = static_cast<float>((1.0 - opacity) * s + opacity * 0.9 * e.albedo);
-  });
+  };
+  // Over the band between the two outlines only: a ray that meets the part has no fringe.
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const ColumnSpan span = silhouette.Row(y, box), hole = inside.Inside(y, box);
+    const int hole_begin = std::clamp(hole.begin, span.begin, span.end);
+    const int hole_end = hole.begin < hole.end ? std::clamp(hole.end, hole_begin, span.end) : hole_begin;
+    for (int x = span.begin; x < hole_begin; ++x) draw(x, y);
+    for (int x = hole_end; x < span.end; ++x) draw(x, y);
+  }
   return box;
 }
 

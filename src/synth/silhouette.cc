@@ -89,18 +89,34 @@ EllipsoidSilhouette::EllipsoidSilhouette(const Camera& camera, const Eigen::Vect
   form_ = w * w.transpose() - (mc.squaredNorm() - 1.0) * (inverse.transpose() * inverse);
 }
 
-ColumnSpan EllipsoidSilhouette::Row(int y, const cv::Rect& box) const {
+bool EllipsoidSilhouette::Outline(int y, double* lo, double* hi) const {
   const double v = (y - cy_) / fy_;
   // In u = (x - cx) / fx: a u^2 + b u + c >= 0.
   const double a = form_(0, 0);
   const double b = 2.0 * (form_(0, 1) * v + form_(0, 2));
   const double c = form_(1, 1) * v * v + 2.0 * form_(1, 2) * v + form_(2, 2);
-  if (a >= 0.0) return ToColumns(box.x, box.x + box.width, box);  // not a bounded silhouette
+  if (a >= 0.0) return false;
   const double disc = b * b - 4.0 * a * c;
-  if (disc < 0.0) return {};
+  if (disc < 0.0) return false;
   const double root = std::sqrt(disc);
   const double u0 = (-b + root) / (2.0 * a), u1 = (-b - root) / (2.0 * a);
-  return ToColumns(cx_ + fx_ * std::min(u0, u1), cx_ + fx_ * std::max(u0, u1), box);
+  *lo = cx_ + fx_ * std::min(u0, u1);
+  *hi = cx_ + fx_ * std::max(u0, u1);
+  return true;
+}
+
+ColumnSpan EllipsoidSilhouette::Row(int y, const cv::Rect& box) const {
+  if (form_(0, 0) >= 0.0) return ToColumns(box.x, box.x + box.width, box);  // not a bounded silhouette
+  double lo, hi;
+  return Outline(y, &lo, &hi) ? ToColumns(lo, hi, box) : ColumnSpan{};
+}
+
+ColumnSpan EllipsoidSilhouette::Inside(int y, const cv::Rect& box) const {
+  double lo, hi;
+  if (!Outline(y, &lo, &hi)) return {};
+  const int first = std::max(box.x, static_cast<int>(std::ceil(lo)) + 1);
+  const int last = std::min(box.x + box.width, static_cast<int>(std::floor(hi)));  // exclusive
+  return first < last ? ColumnSpan{first, last} : ColumnSpan{};
 }
 
 CapsuleSilhouette::CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d& a, const Eigen::Vector3d& b,

@@ -27,8 +27,14 @@ class EllipsoidSilhouette {
   EllipsoidSilhouette(const Camera& camera, const Eigen::Vector3d& centre, const Eigen::Matrix3d& inverse);
   // The columns of row y inside `box` whose rays can meet the ellipsoid (a pixel of margin).
   ColumnSpan Row(int y, const cv::Rect& box) const;
+  // The columns of row y inside `box` whose rays certainly meet it: a pixel inside its outline
+  // (empty for an unbounded silhouette).
+  ColumnSpan Inside(int y, const cv::Rect& box) const;
 
  private:
+  // Row y's outline, [lo, hi] in columns; false where the row misses it or it is unbounded.
+  bool Outline(int y, double* lo, double* hi) const;
+
   Eigen::Matrix3d form_;  // ray d = ((x - cx) / fx, (y - cy) / fy, 1) meets it iff d' form d >= 0
   double fx_, fy_, cx_, cy_;
 };

@@ -85,6 +85,42 @@ TEST(Silhouette, EllipsoidSpansHoldEveryHitAndLittleElse) {
   }
 }
 
+TEST(Silhouette, EllipsoidInsideSpansHoldHitsOnlyAndNearlyAll) {
+  const Camera camera = RigLikeCamera();
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const cv::Rect image(0, 0, camera.width, camera.height);
+  for (int trial = 0; trial < 12; ++trial) {
+    const Eigen::Vector3d centre(0.3 * unit(rng), 0.15 * unit(rng), 118.0 + 2.0 * unit(rng));
+    const Eigen::Matrix3d turn = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    const Eigen::Vector3d semi(0.6 + 0.4 * unit(rng), 0.3 + 0.2 * unit(rng), 0.1 + 0.05 * unit(rng));
+    const Eigen::Matrix3d inverse = (turn * semi.asDiagonal()).inverse();
+    const EllipsoidSilhouette silhouette(camera, centre, inverse);
+    const Eigen::Vector3d mc = inverse * centre;
+    int hits = 0, inside = 0, rows = 0;
+    for (int y = 0; y < camera.height; ++y) {
+      const ColumnSpan span = silhouette.Inside(y, image);
+      bool row_hit = false;
+      for (int x = 0; x < camera.width; ++x) {
+        // The ray's closest approach to the centre, in the unit sphere's coordinates.
+        const Eigen::Vector3d md = inverse * RayThrough(camera, x, y);
+        const double closest = (md.dot(mc) / md.squaredNorm() * md - mc).norm();
+        const bool in_span = x >= span.begin && x < span.end;
+        if (in_span) {
+          ++inside;
+          // Inside the outline, not on it (rounding cannot put it out).
+          EXPECT_LT(closest, 1.0 - 1e-6) << "trial " << trial << " pixel " << x << ", " << y;
+        }
+        if (closest <= 1.0) ++hits, row_hit = true;
+      }
+      rows += row_hit;
+    }
+    ASSERT_GT(hits, 500) << "trial " << trial;
+    // All hits but about a pixel at each end of a row.
+    EXPECT_GE(inside, hits - 4 * (rows + 2)) << "trial " << trial;
+  }
+}
+
 TEST(Silhouette, CapsuleSpansHoldEveryHitAndLittleElse) {
   const Camera camera = RigLikeCamera();
   std::mt19937 rng(5);
