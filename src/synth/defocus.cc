@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace df3d::synth {
@@ -32,6 +33,36 @@ Blend BlendAt(float defocus, float step) {
   if (position >= static_cast<float>(kSteps)) return {kSteps, 0.0f};
   const int lower = static_cast<int>(position);
   return {lower, position - static_cast<float>(lower)};
+}
+
+// o[x] for x < n: the blend of levels[k][x] and levels[k + 1][x] that defocus s[x] takes. In
+// SIMD lanes (each lane picks its levels by selects, so that a level a lane does not use, which
+// may hold anything there, never enters its sum), the same arithmetic as BlendAt's in the tail.
+void BlendLevels(const float* s, const float* const* levels, int n, float step, float* o) {
+  using namespace cv;
+  int x = 0;
+#if CV_SIMD
+  const v_float32 steps = vx_setall_f32(step), most = vx_setall_f32(static_cast<float>(kSteps)),
+                  zero = vx_setzero_f32();
+  for (; x + v_float32::nlanes <= n; x += v_float32::nlanes) {
+    const v_float32 position = vx_load(s + x) / steps;
+    const v_float32 beyond = position >= most;
+    const v_int32 lower = v_trunc(position);
+    const v_float32 weight = v_select(beyond, zero, position - v_cvt_f32(lower));
+    v_float32 value = vx_load(levels[kSteps] + x), next = value;
+    for (int k = kSteps - 1; k >= 0; --k) {
+      const v_float32 at_k = v_reinterpret_as_f32(lower == vx_setall_s32(k)) & ~beyond;
+      value = v_select(at_k, vx_load(levels[k] + x), value);
+      next = v_select(at_k, vx_load(levels[k + 1] + x), next);
+    }
+    v_store(o + x, v_select(weight > zero, value + weight * (next - value), value));
+  }
+#endif
+  for (; x < n; ++x) {
+    const auto [k, w] = BlendAt(s[x], step);
+    const float value = levels[k][x];
+    o[x] = w > 0.0f ? value + w * (levels[k + 1][x] - value) : value;
+  }
 }
 
 // How far a Gaussian blur of that sigma reaches, both as the kernels here gather and as a
@@ -217,15 +248,9 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
     }
   }
   for (int y = 0; y < inner.height; ++y) {
-    const float* s = defocus.ptr<float>(y);
-    float* o = out.ptr<float>(inner.y + y) + inner.x;
     const float* levels[kSteps + 1];
     for (int k = 0; k <= kSteps; ++k) levels[k] = b.levels[k].ptr<float>(y);
-    for (int x = 0; x < inner.width; ++x) {
-      const auto [k, w] = BlendAt(s[x], step);
-      const float value = levels[k][x];
-      o[x] = w > 0.0f ? value + w * (levels[k + 1][x] - value) : value;
-    }
+    BlendLevels(defocus.ptr<float>(y), levels, inner.width, step, out.ptr<float>(inner.y + y) + inner.x);
   }
 }
 

@@ -151,6 +151,30 @@ TEST(SynthDefocus, BuffersLeftByAnotherImageChangeNothing) {
   EXPECT_EQ(cv::norm(fresh, reused, cv::NORM_INF), 0.0);
 }
 
+TEST(SynthDefocus, APixelBlendsOnlyTheLevelsAboutItsDefocus) {
+  // The buffers first hold NaN at every level; then an even grey, empty on the left and on the
+  // right at depths from in focus to beyond the most defocus, over a region whose width leaves a
+  // tail beyond the SIMD lanes: every pixel must come out that grey, which a level it does not
+  // need would make NaN.
+  Scene2D poison;
+  poison.shade.setTo(std::numeric_limits<float>::quiet_NaN());
+  for (int x = 0; x < kWidth; ++x) poison.depth.col(x).setTo(10.0f + 2.0f * (x % 8) / 7.0f);  // every level
+  DefocusBuffers buffers;
+  cv::Mat scratch(kHeight, kWidth, CV_32FC1);
+  const Lens lens = TestLens();
+  BlurOutOfFocus(poison.shade, poison.depth, lens, cv::Rect(0, 0, kWidth, kHeight), buffers, scratch);
+  Scene2D scene;
+  scene.shade.setTo(0.5f);
+  for (int x = kWidth / 2; x < kWidth; ++x) scene.depth.col(x).setTo(10.0f + 6.0f * x / kWidth - 3.0f);
+  const cv::Rect region(3, 10, 193, 100);
+  const cv::Mat out = Blur(scene, lens, region, std::move(buffers));
+  for (int y = region.y; y < region.br().y; ++y) {
+    for (int x = region.x; x < region.br().x; ++x) {
+      ASSERT_NEAR(out.at<float>(y, x), 0.5f, 1e-5f) << "pixel " << x << ", " << y;
+    }
+  }
+}
+
 TEST(SynthDefocus, ReachBoundsHowFarAChangeIsFelt) {
   // Adding a bar changes the result no further from it than DefocusReach says.
   Scene2D before, after;
