@@ -25,9 +25,17 @@ constexpr double kSoftOutline = 0.35;
 constexpr double kEyeOutline = 0.8;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
-// The fine hair that stands out of the body's outline, as far as this beyond its surface (a
-// fraction of each ellipsoid's axes).
-constexpr double kFringe = 0.12;
+// The fine hair that stands out of a body part's outline: as far as `reach` beyond its surface (a
+// fraction of its axes), in radial streaks about 1 / `streaks` of a turn apart, `density` the
+// opacity of the densest where they leave the surface.
+struct Fringe {
+  double reach, streaks, density;
+};
+// The thorax and head bristle with hair; the abdomen's outline is a soft, fine fuzz (the
+// recordings show no spikes along it).
+Fringe FringeOf(Part part) {
+  return part == Part::kAbdomen ? Fringe{0.05, 110.0, 0.8} : Fringe{0.12, 45.0, 2.0};
+}
 // The least width a bristle is drawn with, px.
 constexpr double kBristleWidth = 1.5;
 
@@ -120,11 +128,14 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
           : hit.normal;
   double albedo = ce.albedo;
   if (ce.part == Part::kAbdomen) {
-    // A segment: a dark tergite band near its back edge (unit x = +1 is its front), soft-edged,
-    // across the back and the sides, fading towards the belly; the stripe keypoints lie on it.
-    const double core = std::clamp(1.0 - std::abs(unit.x() + 0.3) / 0.2, 0.0, 1.0);
-    const double dorsal = std::clamp((unit.dot(up_local) + 0.2) / 0.4, 0.0, 1.0);
-    albedo *= 1.0 - 0.42 * dorsal * core * core * (3.0 - 2.0 * core);
+    // A segment: a dark tergite band near its back edge (unit x = +1 is its front), broad and
+    // soft-edged, across the back and down the sides as wide as on the back (the sample's bands
+    // do not narrow to wedges), ending over a short distance above the belly; the stripe
+    // keypoints lie on it.
+    const double core = std::clamp(1.0 - std::abs(unit.x() + 0.3) / 0.28, 0.0, 1.0);
+    const double side = std::clamp((unit.dot(up_local) + 0.45) / 0.35, 0.0, 1.0);
+    const double dorsal = side * side * (3.0 - 2.0 * side);
+    albedo *= 1.0 - 0.34 * dorsal * core * core * (3.0 - 2.0 * core);
   }
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
@@ -168,12 +179,13 @@ const StillEllipsoid* FindStill(const std::vector<StillEllipsoid>& still, const 
 
 // The hair standing out of a body part's outline: over the pixels near its outline where
 // nothing of the fly is (`surface` -1), a fuzz of fine radial streaks, densest at the surface and
-// thinning out to kFringe beyond it, blended over what is there unless that is nearer.
+// thinning out to the part's reach beyond it, blended over what is there unless that is nearer.
 // Returns the box it may have drawn in.
 cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& surface, const cv::Mat& depth,
                     cv::Mat& shade) {
-  const Eigen::Matrix3d grown = e.inverse / (1.0 + kFringe);
-  const cv::Rect box = Footprint(camera, e.centre, e.reach * (1.0 + kFringe));
+  const Fringe fringe = FringeOf(e.part);
+  const Eigen::Matrix3d grown = e.inverse / (1.0 + fringe.reach);
+  const cv::Rect box = Footprint(camera, e.centre, e.reach * (1.0 + fringe.reach));
   const EllipsoidSilhouette silhouette(camera, e.centre, grown), inside(camera, e.centre, e.inverse);
   const PixelRays ray(camera);
   const auto draw = [&](int x, int y) {
@@ -182,11 +194,11 @@ cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& 
     const Eigen::Vector3d d = ray(x, y), md = e.inverse * d;
     const double t = md.dot(e.unit_centre) / md.squaredNorm();
     const Eigen::Vector3d closest = t * md - e.unit_centre;
-    const double beyond = (closest.norm() - 1.0) / kFringe;
+    const double beyond = (closest.norm() - 1.0) / fringe.reach;
     if (t <= 0.0 || beyond <= 0.0 || beyond >= 1.0 || t * d.z() >= depth.at<float>(y, x)) return;
-    const double streak = ValueNoise(closest.normalized() * 45.0);
+    const double streak = ValueNoise(closest.normalized() * fringe.streaks);
     const double streak2 = streak * streak;
-    const double opacity = std::min(1.0, 2.0 * streak2 * streak2 * (1.0 - beyond));
+    const double opacity = std::min(1.0, fringe.density * streak2 * streak2 * (1.0 - beyond));
     float& s = shade.at<float>(y, x);
     s = static_cast<float>((1.0 - opacity) * s + opacity * 0.9 * e.albedo);
   };
