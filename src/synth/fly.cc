@@ -62,7 +62,7 @@ constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 
 constexpr double kAbdomenBend = -32.0;
 static_assert(kAbdomenBend != 0.0, "Abdomen() divides by the bend");
 // Where a stripe keypoint lies on its segment: on the dark band near the segment's back edge
-// (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.58 to -0.02) and
+// (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
 // how far up the side (degrees): near the top, just inside the dorsal outline of a side view,
 // where the sample's detections are as grey (median 55-76 in cameras 1 and 5, 73-99 in 0 and 6;
 // these 55-91). The sample's triangulate nearer the midline still: 0.04-0.06 from it, these 0.18-0.21.
@@ -293,11 +293,6 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const Ellipsoid head_shape{on_head({0.18, 0.0, 0.02}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
                              0.60};
   g.ellipsoids.push_back(head_shape);
-  // The proboscis, folded under the head: a blunt lobe below its front, pointing down and forward
-  // (the sample's side views show it below the eyes, the front view below the face).
-  g.ellipsoids.push_back({on_head({0.30, 0.0, -0.34}),
-                          head * Rotation(Eigen::Vector3d::UnitY(), 35.0) * diagonal(0.15, 0.11, 0.10),
-                          Part::kHead, 0.58});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
         {on_head({0.17, 0.25 * y, 0.09}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
