@@ -62,7 +62,7 @@ constexpr std::array<AbdomenSegment, 6> kAbdomenSegments = {{{0.10, 0.34, 0.42, 
 constexpr double kAbdomenBend = -32.0;
 static_assert(kAbdomenBend != 0.0, "Abdomen() divides by the bend");
 // Where a stripe keypoint lies on its segment: on the dark band near the segment's back edge
-// (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.5 to -0.1) and
+// (in the segment's unit coordinates, +1 its front; render.cc darkens x from -0.58 to -0.02) and
 // how far up the side (degrees): near the top, just inside the dorsal outline of a side view,
 // where the sample's detections are as grey (median 55-76 in cameras 1 and 5, 73-99 in 0 and 6;
 // these 55-91). The sample's triangulate nearer the midline still: 0.04-0.06 from it, these 0.18-0.21.
