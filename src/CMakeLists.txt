@@ -58,7 +58,7 @@ add_library(df3d_synth STATIC
 target_link_libraries(df3d_synth
   PUBLIC df3d_io
   PRIVATE df3d_warnings spdlog::spdlog opencv_imgproc opencv_imgcodecs opencv_videoio)
-# The renderer's per-pixel loops gain ~5-10 % from -O3's inlining and vectorisation; without
+# The renderer's per-pixel loops gain a few per cent from -O3's inlining and vectorisation; without
 # errno, std::sqrt is one instruction. Neither changes a result (no -ffast-math): the images are
 # byte-identical to -O2's.
 target_compile_options(df3d_synth PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3 -fno-math-errno>)

@@ -114,9 +114,10 @@ ColumnSpan EllipsoidSilhouette::Row(int y, const cv::Rect& box) const {
 ColumnSpan EllipsoidSilhouette::Inside(int y, const cv::Rect& box) const {
   double lo, hi;
   if (!Outline(y, &lo, &hi)) return {};
-  const int first = std::max(box.x, static_cast<int>(std::ceil(lo)) + 1);
-  const int last = std::min(box.x + box.width, static_cast<int>(std::floor(hi)));  // exclusive
-  return first < last ? ColumnSpan{first, last} : ColumnSpan{};
+  // (Clipped before the conversion: an outline may reach far beyond the image.)
+  const double first = std::max<double>(box.x, std::ceil(lo) + 1.0);
+  const double last = std::min<double>(box.x + box.width, std::floor(hi));  // exclusive
+  return first < last ? ColumnSpan{static_cast<int>(first), static_cast<int>(last)} : ColumnSpan{};
 }
 
 CapsuleSilhouette::CapsuleSilhouette(const Camera& camera, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
