@@ -60,16 +60,25 @@ Coverage Compare(const Camera& camera, const Silhouette& silhouette, const cv::R
   return coverage;
 }
 
+// A fly's body part, about 0.1-1 mm, turned at random, near the image centre: its centre and the
+// matrix that maps it onto the unit sphere.
+struct BodyPart {
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d inverse;
+};
+BodyPart RandomBodyPart(std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const Eigen::Vector3d centre(0.3 * unit(rng), 0.15 * unit(rng), 118.0 + 2.0 * unit(rng));
+  const Eigen::Matrix3d turn = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+  const Eigen::Vector3d semi(0.6 + 0.4 * unit(rng), 0.3 + 0.2 * unit(rng), 0.1 + 0.05 * unit(rng));
+  return {centre, (turn * semi.asDiagonal()).inverse()};
+}
+
 TEST(Silhouette, EllipsoidSpansHoldEveryHitAndLittleElse) {
   const Camera camera = RigLikeCamera();
   std::mt19937 rng(3);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 12; ++trial) {
-    // A fly's body part, about 0.1-1 mm, turned at random, near the image centre.
-    const Eigen::Vector3d centre(0.3 * unit(rng), 0.15 * unit(rng), 118.0 + 2.0 * unit(rng));
-    const Eigen::Matrix3d turn = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
-    const Eigen::Vector3d semi(0.6 + 0.4 * unit(rng), 0.3 + 0.2 * unit(rng), 0.1 + 0.05 * unit(rng));
-    const Eigen::Matrix3d inverse = (turn * semi.asDiagonal()).inverse();
+    const auto [centre, inverse] = RandomBodyPart(rng);
     const EllipsoidSilhouette silhouette(camera, centre, inverse);
     const cv::Rect image(0, 0, camera.width, camera.height);
     const Coverage c = Compare(camera, silhouette, image, [&](const Eigen::Vector3d& d) {
@@ -88,13 +97,9 @@ TEST(Silhouette, EllipsoidSpansHoldEveryHitAndLittleElse) {
 TEST(Silhouette, EllipsoidInsideSpansHoldHitsOnlyAndNearlyAll) {
   const Camera camera = RigLikeCamera();
   std::mt19937 rng(4);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const cv::Rect image(0, 0, camera.width, camera.height);
   for (int trial = 0; trial < 12; ++trial) {
-    const Eigen::Vector3d centre(0.3 * unit(rng), 0.15 * unit(rng), 118.0 + 2.0 * unit(rng));
-    const Eigen::Matrix3d turn = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
-    const Eigen::Vector3d semi(0.6 + 0.4 * unit(rng), 0.3 + 0.2 * unit(rng), 0.1 + 0.05 * unit(rng));
-    const Eigen::Matrix3d inverse = (turn * semi.asDiagonal()).inverse();
+    const auto [centre, inverse] = RandomBodyPart(rng);
     const EllipsoidSilhouette silhouette(camera, centre, inverse);
     const Eigen::Vector3d mc = inverse * centre;
     int hits = 0, inside = 0, rows = 0;
