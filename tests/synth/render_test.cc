@@ -171,6 +171,21 @@ TEST_F(SynthOutline, HairStandsOutOfTheBody) {
   EXPECT_LT(lowest, 0.3 * highest);
 }
 
+TEST_F(SynthOutline, TheAbdomensHairIsAShortFineFuzz) {
+  // The abdomen's outline has a fuzz of its own, fainter and shorter than the thorax's bristling
+  // hair, which reaches further out.
+  const Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  Ellipsoid thorax = Ball(centre, 0.8), abdomen = Ball(centre, 0.8);
+  thorax.part = Part::kThorax;
+  abdomen.part = Part::kAbdomen;
+  const cv::Mat hairy = Render({thorax}).image, fuzzy = Render({abdomen}).image;
+  const double fuzz = Ring(fuzzy, centre, 0.8, 1.005, 1.03);
+  EXPECT_GT(fuzz, 1.0) << "a fuzz at the outline";
+  EXPECT_LT(fuzz, 0.5 * Ring(hairy, centre, 0.8, 1.005, 1.03));
+  EXPECT_LT(Ring(fuzzy, centre, 0.8, 1.06, 1.12), 0.2) << "nothing beyond a twentieth of the radius";
+  EXPECT_GT(Ring(hairy, centre, 0.8, 1.06, 1.12), 1.0);
+}
+
 TEST_F(SynthOutline, MergesIntoThePartBehind) {
   const Eigen::Vector3d back = Eigen::Vector3d::Zero(), front = towards_camera_ * 1.0;
   const View alone = Render({Ball(back, 0.8)});
