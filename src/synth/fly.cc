@@ -14,11 +14,15 @@ constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", 
 constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus",
                                                     "tarsus_tip"};
 // Segment radii (coxa, femur, tibia, tarsus) at their proximal and distal ends, millimetres,
-// times the body scale. The femur tapers most, as in the sample, where the legs' widths at half
+// times the body scale. The femur, a club thickest a third of the way down (below), tapers most
+// towards the knee, as in the sample, where the legs' widths at half
 // their peak grey over the background are 24-28 px for femora, 14-20 for tibiae and 12-14 for
 // tarsi (bench/RESULTS.md, "synth: how close").
-constexpr std::array<double, 4> kRadii = {0.072, 0.064, 0.040, 0.031};
-constexpr std::array<double, 4> kDistalRadii = {0.068, 0.050, 0.034, 0.026};
+constexpr std::array<double, 4> kRadii = {0.072, 0.058, 0.040, 0.031};
+constexpr std::array<double, 4> kDistalRadii = {0.068, 0.048, 0.034, 0.026};
+// The femur is thickest this far along it, with this radius (times the body scale).
+constexpr double kFemurSwell = 0.35;
+constexpr double kFemurThickest = 0.068;
 // Their albedos: the thin distal segments are dimmer, as in the sample, whose femora, tibiae and
 // tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
@@ -123,10 +127,12 @@ Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.09 * y, 0.08}; }
 Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.18 * y, 0.10}; }
 
 // `count` bristles of `length` on the upper two thirds of an ellipsoid, each leaning backwards
-// from the surface normal and bending further back towards its tip (two segments), thin and
-// tapering; the same pattern on every fly, as a fly's bristles are. They are scattered (a
-// golden angle spiral, each place moved by a fixed pseudo-random amount), not in rows.
-void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Capsule>* bristles) {
+// from the surface normal and bending further back towards its tip (two segments; `bend`, how
+// far back the tip half turns: 0 as far as the base half), thin and tapering; the same pattern
+// on every fly, as a fly's bristles are. They are scattered (a golden angle spiral, each place
+// moved by a fixed pseudo-random amount), not in rows.
+void AddBristles(const Ellipsoid& part, int count, double length, double bend,
+                 std::vector<Capsule>* bristles) {
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   const Eigen::Matrix3d normals = part.axes.inverse().transpose();
   // A fixed pseudo-random number in [0, 1) per bristle and use.
@@ -143,7 +149,7 @@ void AddBristles(const Ellipsoid& part, int count, double length, std::vector<Ca
     const Eigen::Vector3d base = part.centre + part.axes * unit;
     const Eigen::Vector3d normal = (normals * unit).normalized();
     const Eigen::Vector3d rising = (normal - 1.0 * Eigen::Vector3d::UnitX()).normalized();
-    const Eigen::Vector3d bent = (normal - 2.5 * Eigen::Vector3d::UnitX()).normalized();
+    const Eigen::Vector3d bent = (normal - (1.0 + bend) * Eigen::Vector3d::UnitX()).normalized();
     const double half = 0.5 * length * (0.6 + 0.4 * jitter(k, 3.0));  // lengths differ
     const double radius = 0.028 * length;
     const Eigen::Vector3d middle = base + half * rising;
@@ -305,23 +311,41 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
-  // The wings, folded flat over the abdomen's back side by side, as long as the abdomen, turned
-  // with its third segment.
-  const Ellipsoid& third = abdomen[2];
+  // The wings, folded flat over the abdomen's back side by side, centred over its third segment,
+  // low on it and turned down with its fifth, so that their tips lie on its bent back instead of
+  // standing out behind it (the sample's side views show no wing beyond the abdomen's outline).
+  const Ellipsoid &third = abdomen[2], &fifth = abdomen[4];
+  const Eigen::Matrix3d turn = fifth.axes * fifth.axes.colwise().norm().cwiseInverse().asDiagonal();
+  const Eigen::Vector3d size = third.axes.colwise().norm();
   for (const double y : {1.0, -1.0}) {
-    const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(-0.3, 0.30 * y, 0.92);
-    g.wings.push_back(
-        {centre, third.axes * Eigen::Vector3d(1.6, 0.48, 0.10).asDiagonal(), Part::kWing, 0.62});
+    const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(-0.3, 0.30 * y, 0.7);
+    g.wings.push_back({centre, turn * size.cwiseProduct(Eigen::Vector3d(1.15, 0.48, 0.10)).asDiagonal(),
+                       Part::kWing, 0.62});
   }
-  AddBristles(thorax, 26, 0.36 * s, &g.bristles);
-  AddBristles(head_shape, 14, 0.22 * s, &g.bristles);
-  for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, &g.bristles);
+  // The thorax's bristles are few long, nearly straight macrochaetae (the sample's side views
+  // show a dozen or so, none curling); the head's and abdomen's shorter hair bends back.
+  AddBristles(thorax, 14, 0.36 * s, 0.3, &g.bristles);
+  AddBristles(head_shape, 14, 0.22 * s, 1.5, &g.bristles);
+  for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, 1.5, &g.bristles);
   const auto legs = LegJoints(pose);
   for (std::size_t l = 0; l < legs.size(); ++l) {
+    const int limb = static_cast<int>(l);
     for (int seg = 0; seg < 4; ++seg) {
+      const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];
       // The coxae, thick and pale against the thorax, let more of it show through.
-      g.capsules.push_back({legs[l][seg], legs[l][seg + 1], kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg],
-                            seg == 0 ? 0.85 : 1.0, kDistalRadii[seg] / kRadii[seg], static_cast<int>(l)});
+      const double opacity = seg == 0 ? 0.85 : 1.0;
+      if (seg == 1) {
+        // The femur is a club: it swells from the trochanter to its thickest a third of the way
+        // down and tapers from there to the knee (two capsules, each from its thick end).
+        const Eigen::Vector3d thickest = from + kFemurSwell * (to - from);
+        g.capsules.push_back({thickest, from, kFemurThickest * s, Part::kLeg, kLegAlbedo[seg], opacity,
+                              kRadii[seg] / kFemurThickest, limb});
+        g.capsules.push_back({thickest, to, kFemurThickest * s, Part::kLeg, kLegAlbedo[seg], opacity,
+                              kDistalRadii[seg] / kFemurThickest, limb});
+        continue;
+      }
+      g.capsules.push_back({from, to, kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg], opacity,
+                            kDistalRadii[seg] / kRadii[seg], limb});
     }
   }
   return g;

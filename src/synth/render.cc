@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
@@ -114,6 +115,37 @@ struct EllipsoidHit {
   Eigen::Vector3d unit, normal;
 };
 
+// The thorax's side below the notum is a few plates (the pleura) parted by sutures, each seen as
+// a dark groove, the plates between them faintly brighter where they bulge (the sample's side
+// views). In the thorax's unit coordinates (x forward, y to the right, z up), as lines over the
+// side's x and z: the notopleural suture under the notum, the one from the wing's base down to
+// between the fore and middle coxae, and the one before the hind coxa.
+struct Suture {
+  Eigen::Vector2d from, to;
+};
+constexpr double kSutureWidth = 0.045;  // of the unit sphere: 4-5 px in the rig's side views
+constexpr double kSutureDarkening = 0.18;
+constexpr double kPlateBulge = 0.07;  // brightening of a plate's middle
+
+// The factor a point of the thorax's surface (unit coordinates) is shaded by for the sutures.
+double PleuralPlates(const Eigen::Vector3d& unit) {
+  static constexpr std::array<std::array<double, 4>, 3> kSutures = {
+      {{0.70, 0.30, -0.35, 0.38}, {-0.15, 0.36, 0.42, -0.45}, {-0.38, 0.30, -0.22, -0.65}}};
+  // On the sides only, fading out over the back and belly.
+  const double side = std::clamp((std::abs(unit.y()) - 0.35) / 0.25, 0.0, 1.0);
+  if (side <= 0.0) return 1.0;
+  const Eigen::Vector2d p(unit.x(), unit.z());
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const auto& s : kSutures) {
+    const Eigen::Vector2d a(s[0], s[1]), ab = Eigen::Vector2d(s[2], s[3]) - a;
+    const double along = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    nearest = std::min(nearest, (p - a - along * ab).norm());
+  }
+  const double groove = std::exp(-std::pow(nearest / kSutureWidth, 2));
+  const double bulge = 1.0 - std::exp(-std::pow(nearest / (4.0 * kSutureWidth), 2));
+  return 1.0 + side * (kPlateBulge * bulge - kSutureDarkening * groove);
+}
+
 // The grey level of an ellipsoid's surface point (up_local: `up` in the unit sphere's
 // coordinates, normalised): shading, the abdomen's bands, hair and bristles.
 double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& up_cam,
@@ -137,6 +169,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     const double dorsal = side * side * (3.0 - 2.0 * side);
     albedo *= 1.0 - 0.34 * dorsal * core * core * (3.0 - 2.0 * core);
   }
+  if (ce.part == Part::kThorax) albedo *= PleuralPlates(unit);
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
   // show the eyes smooth).

@@ -134,6 +134,107 @@ TEST(FlyModel, TheAbdomenIsSegmentedNarrowsToItsTipAndClearsTheBall) {
   EXPECT_GT(raised, 0) << "the drift alone lowers the tip into the ball";
 }
 
+// The radius of a limb's segments at a point of their axis: the largest of those of its
+// capsules whose axis passes through it (0 for none).
+double LimbRadiusAt(const std::vector<Capsule>& capsules, int limb, const Eigen::Vector3d& p) {
+  double radius = 0.0;
+  for (const Capsule& c : capsules) {
+    if (c.limb != limb) continue;
+    const Eigen::Vector3d axis = c.b - c.a;
+    const double along = (p - c.a).dot(axis) / axis.squaredNorm();
+    if (along < 0.0 || along > 1.0 || (c.a + along * axis - p).norm() > 1e-9) continue;
+    radius = std::max(radius, c.radius * (1.0 - (1.0 - c.taper) * along));
+  }
+  return radius;
+}
+
+TEST(FlyModel, TheFemurIsAClubThickestAThirdOfTheWayDown) {
+  // As the sample's femora: swelling from the trochanter, then tapering to the knee, which is
+  // much thinner than the swelling.
+  const FlyModel fly(3);
+  const FlyGeometry geometry = fly.Geometry(StandingPose());
+  const auto legs = fly.LegJoints(StandingPose());
+  for (int leg = 0; leg < kNumLegs; ++leg) {
+    const Eigen::Vector3d hip = legs[leg][1], knee = legs[leg][2];
+    const auto radius = [&](double f) {
+      return LimbRadiusAt(geometry.capsules, leg, hip + f * (knee - hip));
+    };
+    for (double f = 0.05; f < 0.3; f += 0.05)
+      EXPECT_LT(radius(f), radius(f + 0.05)) << "leg " << leg << " at " << f;
+    for (double f = 0.4; f < 0.95; f += 0.05)
+      EXPECT_GT(radius(f), radius(f + 0.05)) << "leg " << leg << " at " << f;
+    EXPECT_GT(radius(0.35), 1.1 * radius(0.02)) << "leg " << leg;
+    EXPECT_GT(radius(0.35), 1.3 * radius(0.98)) << "leg " << leg;
+  }
+}
+
+TEST(FlyModel, TheFoldedWingsLieWithinTheBodysSideOutline) {
+  // Seen from the side (the body frame's x-z plane), every point of a wing's back half lies
+  // within the outline of an abdominal segment: none stands out behind or above the abdomen,
+  // which bends down towards its tip. (Its front end bridges the waist, as a wing's base on the
+  // thorax does.)
+  for (const std::uint64_t seed : {3u, 8u}) {
+    const FlyModel fly(seed);
+    for (const double pitch : {-6.0, 0.0, 6.0}) {
+      FlyPose pose = StandingPose();
+      pose.abdomen_pitch += pitch;
+      const FlyGeometry geometry = fly.Geometry(pose);
+      ASSERT_EQ(geometry.wings.size(), 2u);
+      // Whether a point of the x-z plane lies within an ellipsoid's side view: its projection
+      // M u, |u| <= 1, holds q where q^T (M M^T)^-1 q <= 1.
+      const auto within = [&](const Eigen::Vector2d& q) {
+        for (const Ellipsoid& e : geometry.ellipsoids) {
+          if (e.part != Part::kAbdomen) continue;
+          Eigen::Matrix<double, 2, 3> m;
+          m << e.axes.row(0), e.axes.row(2);
+          const Eigen::Vector2d d = q - Eigen::Vector2d(e.centre.x(), e.centre.z());
+          if (d.dot((m * m.transpose()).inverse() * d) <= 1.0) return true;
+        }
+        return false;
+      };
+      for (const Ellipsoid& wing : geometry.wings) {
+        for (int k = 19; k < 54; ++k) {  // from 95 to 265 degrees: behind its centre
+          const double a = 2.0 * M_PI * k / 72;
+          const Eigen::Vector3d p = wing.centre + wing.axes * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+          EXPECT_TRUE(within({p.x(), p.z()})) << "fly " << seed << ", pitch " << pitch << ", outline at "
+                                              << k * 5 << " degrees: (" << p.x() << ", " << p.z() << ")";
+        }
+      }
+    }
+  }
+}
+
+TEST(FlyModel, TheThoraxBearsAFewNearlyStraightBristles) {
+  // Its macrochaetae: a dozen or so, each bending less than 25 degrees between its two halves;
+  // the head's shorter hair bends back further.
+  const FlyModel fly(3);
+  const FlyGeometry geometry = fly.Geometry(StandingPose());
+  const auto on = [&](Part part, const Eigen::Vector3d& p) {
+    for (const Ellipsoid& e : geometry.ellipsoids)
+      if (e.part == part && std::abs((e.axes.inverse() * (p - e.centre)).norm() - 1.0) < 1e-9) return true;
+    return false;
+  };
+  const auto bend = [](const Capsule& base, const Capsule& tip) {
+    return std::acos((base.b - base.a).normalized().dot((tip.b - tip.a).normalized())) * 180.0 / M_PI;
+  };
+  int thorax = 0, head = 0;
+  double head_bend = 0.0;
+  const std::vector<Capsule>& b = geometry.bristles;
+  for (std::size_t k = 0; k + 1 < b.size(); ++k) {
+    if ((b[k].b - b[k + 1].a).norm() > 1e-12) continue;  // not a base half and its tip half
+    if (on(Part::kThorax, b[k].a)) {
+      ++thorax;
+      EXPECT_LT(bend(b[k], b[k + 1]), 25.0) << "thorax bristle " << thorax;
+    } else if (on(Part::kHead, b[k].a)) {
+      ++head, head_bend += bend(b[k], b[k + 1]);
+    }
+  }
+  EXPECT_GE(thorax, 10);
+  EXPECT_LE(thorax, 20);
+  ASSERT_GT(head, 0);
+  EXPECT_GT(head_bend / head, 25.0);
+}
+
 // Dominant frequency of a signal (Hz) by counting upward mean crossings.
 double CrossingFrequency(const std::vector<double>& x, double fps) {
   double mean = 0.0;

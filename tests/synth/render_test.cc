@@ -321,6 +321,59 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
   }
 }
 
+TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
+  // The thorax alone, seen from the side by the camera that looks most nearly along the body's
+  // left-right axis. Along the suture that runs from the wing's base down to between the fore
+  // and middle coxae, the surface is darker than on the plates to either side of it; across
+  // the back, which has no sutures, no such groove.
+  const Rig& rig = Fly().rig;
+  const FlyModel fly(3);
+  FlyGeometry thorax_only;
+  for (const Ellipsoid& e : fly.Geometry(StandingPose()).ellipsoids)
+    if (e.part == Part::kThorax) thorax_only.ellipsoids.push_back(e);
+  ASSERT_EQ(thorax_only.ellipsoids.size(), 1u);
+  Scene scene = MakeScene(thorax_only, fly, AnimalFrame(rig));
+  scene.ball_radius = 0.0;
+  scene.holder_edge = scene.up * 1000.0;  // out of view
+  const Ellipsoid& thorax = scene.fly.ellipsoids[0];
+  const Eigen::Vector3d right = thorax.axes.col(1).normalized();
+  const CameraGroup cameras = TrueCameras(rig, 3);
+  const Camera* side = &cameras.cameras[0];
+  for (const Camera& c : cameras.cameras)
+    if (std::abs((c.Center() - thorax.centre).normalized().dot(right)) >
+        std::abs((side->Center() - thorax.centre).normalized().dot(right)))
+      side = &c;
+  const double facing = (side->Center() - thorax.centre).dot(right) > 0.0 ? 1.0 : -1.0;
+  RenderBuffers buffers;
+  const cv::Mat image = CameraRenderer(*side, scene, kSharp).Render(scene.fly, 0, &buffers).image;
+  // The mean grey, over points along a line of the surface's unit coordinates (x forward, z up,
+  // on the side facing the camera), of the points offset from it by `offset` across it.
+  const auto along = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to, double offset) {
+    const Eigen::Vector2d across = Eigen::Vector2d(to.y() - from.y(), from.x() - to.x()).normalized();
+    double sum = 0.0;
+    int count = 0;
+    for (double f = 0.2; f <= 0.8; f += 0.02) {
+      const Eigen::Vector2d q = from + f * (to - from) + offset * across;
+      const double y = std::sqrt(std::max(0.0, 1.0 - q.squaredNorm()));
+      const Eigen::Vector2d pixel =
+          side->Project(thorax.centre + thorax.axes * Eigen::Vector3d(q.x(), facing * y, q.y()));
+      sum += image.at<unsigned char>(static_cast<int>(std::lround(pixel.y())),
+                                     static_cast<int>(std::lround(pixel.x())));
+      ++count;
+    }
+    return sum / count;
+  };
+  const Eigen::Vector2d wing_base(-0.15, 0.36), between_coxae(0.42, -0.45);
+  const double groove = along(wing_base, between_coxae, 0.0);
+  const double plates =
+      0.5 * (along(wing_base, between_coxae, -0.15) + along(wing_base, between_coxae, 0.15));
+  ASSERT_GT(plates, 60.0) << "camera " << side->id << " sees the thorax's side";
+  EXPECT_LT(groove, 0.9 * plates) << "camera " << side->id;
+  // Higher up the side, where no suture runs, no such groove: the comparison is not biased.
+  const Eigen::Vector2d front(0.45, 0.75), rear(-0.45, 0.75);
+  EXPECT_GT(along(front, rear, 0.0), 0.95 * 0.5 * (along(front, rear, -0.1) + along(front, rear, 0.1)));
+}
+
 // A limb of two segments, or a segment alone, seen by camera 1 over an empty background, without
 // blur or noise.
 class SynthLimb : public ::testing::Test {
