@@ -311,15 +311,15 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
-  // The wings, folded flat over the abdomen's back side by side, centred over its third segment,
-  // low on it and turned down with its fifth, so that their tips lie on its bent back instead of
+  // The wings, folded flat over the abdomen's back side by side from its front to near its tip,
+  // turned down with its fifth segment, so that their tips lie on its bent back instead of
   // standing out behind it (the sample's side views show no wing beyond the abdomen's outline).
   const Ellipsoid &third = abdomen[2], &fifth = abdomen[4];
   const Eigen::Matrix3d turn = fifth.axes * fifth.axes.colwise().norm().cwiseInverse().asDiagonal();
   const Eigen::Vector3d size = third.axes.colwise().norm();
   for (const double y : {1.0, -1.0}) {
-    const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(-0.3, 0.30 * y, 0.7);
-    g.wings.push_back({centre, turn * size.cwiseProduct(Eigen::Vector3d(1.15, 0.48, 0.10)).asDiagonal(),
+    const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(0.3, 0.30 * y, 0.85);
+    g.wings.push_back({centre, turn * size.cwiseProduct(Eigen::Vector3d(1.3, 0.48, 0.10)).asDiagonal(),
                        Part::kWing, 0.62});
   }
   // The thorax's bristles are few long, nearly straight macrochaetae (the sample's side views

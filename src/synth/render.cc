@@ -119,18 +119,17 @@ struct EllipsoidHit {
 // a dark groove, the plates between them faintly brighter where they bulge (the sample's side
 // views). In the thorax's unit coordinates (x forward, y to the right, z up), as lines over the
 // side's x and z: the notopleural suture under the notum, the one from the wing's base down to
-// between the fore and middle coxae, and the one before the hind coxa.
-struct Suture {
-  Eigen::Vector2d from, to;
-};
+// between the fore and middle coxae, and the one from behind it down to between the middle and
+// hind coxae (each from x, z to x, z; the coxae attach at about (0.36, -0.03), (-0.03, -0.29) and
+// (-0.40, -0.44) of the thorax's unit coordinates).
+constexpr std::array<std::array<double, 4>, 3> kSutures = {
+    {{0.70, 0.30, -0.35, 0.38}, {-0.20, 0.38, 0.17, -0.16}, {-0.45, 0.28, -0.22, -0.36}}};
 constexpr double kSutureWidth = 0.045;  // of the unit sphere: 4-5 px in the rig's side views
 constexpr double kSutureDarkening = 0.18;
 constexpr double kPlateBulge = 0.07;  // brightening of a plate's middle
 
 // The factor a point of the thorax's surface (unit coordinates) is shaded by for the sutures.
 double PleuralPlates(const Eigen::Vector3d& unit) {
-  static constexpr std::array<std::array<double, 4>, 3> kSutures = {
-      {{0.70, 0.30, -0.35, 0.38}, {-0.15, 0.36, 0.42, -0.45}, {-0.38, 0.30, -0.22, -0.65}}};
   // On the sides only, fading out over the back and belly.
   const double side = std::clamp((std::abs(unit.y()) - 0.35) / 0.25, 0.0, 1.0);
   if (side <= 0.0) return 1.0;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
@@ -156,6 +157,11 @@ TEST(FlyModel, TheFemurIsAClubThickestAThirdOfTheWayDown) {
   const auto legs = fly.LegJoints(StandingPose());
   for (int leg = 0; leg < kNumLegs; ++leg) {
     const Eigen::Vector3d hip = legs[leg][1], knee = legs[leg][2];
+    for (const Capsule& c : geometry.capsules) {
+      if (c.limb != leg) continue;
+      EXPECT_GT(c.taper, 0.0) << "leg " << leg << ": each capsule from its thick end";
+      EXPECT_LE(c.taper, 1.0) << "leg " << leg << ": each capsule from its thick end";
+    }
     const auto radius = [&](double f) {
       return LimbRadiusAt(geometry.capsules, leg, hip + f * (knee - hip));
     };
@@ -193,12 +199,22 @@ TEST(FlyModel, TheFoldedWingsLieWithinTheBodysSideOutline) {
         return false;
       };
       for (const Ellipsoid& wing : geometry.wings) {
-        for (int k = 19; k < 54; ++k) {  // from 95 to 265 degrees: behind its centre
-          const double a = 2.0 * M_PI * k / 72;
-          const Eigen::Vector3d p = wing.centre + wing.axes * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
-          EXPECT_TRUE(within({p.x(), p.z()})) << "fly " << seed << ", pitch " << pitch << ", outline at "
-                                              << k * 5 << " degrees: (" << p.x() << ", " << p.z() << ")";
+        // The wing's own side view, thickness included: the ellipse L (cos, sin), L L^T = M M^T.
+        Eigen::Matrix<double, 2, 3> m;
+        m << wing.axes.row(0), wing.axes.row(2);
+        const Eigen::Matrix2d l = (m * m.transpose()).llt().matrixL();
+        const Eigen::Vector2d centre(wing.centre.x(), wing.centre.z());
+        const Eigen::Vector2d forward = Eigen::Vector2d(wing.axes(0, 0), wing.axes(2, 0)).normalized();
+        int behind = 0;
+        for (int k = 0; k < 144; ++k) {
+          const double a = 2.0 * M_PI * k / 144;
+          const Eigen::Vector2d q = centre + l * Eigen::Vector2d(std::cos(a), std::sin(a));
+          if ((q - centre).dot(forward) >= 0.0) continue;
+          ++behind;
+          EXPECT_TRUE(within(q)) << "fly " << seed << ", pitch " << pitch << ": (" << q.x() << ", " << q.y()
+                                 << ")";
         }
+        EXPECT_GT(behind, 50);
       }
     }
   }

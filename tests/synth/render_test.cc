@@ -363,7 +363,7 @@ TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
     }
     return sum / count;
   };
-  const Eigen::Vector2d wing_base(-0.15, 0.36), between_coxae(0.42, -0.45);
+  const Eigen::Vector2d wing_base(-0.20, 0.38), between_coxae(0.17, -0.16);
   const double groove = along(wing_base, between_coxae, 0.0);
   const double plates =
       0.5 * (along(wing_base, between_coxae, -0.15) + along(wing_base, between_coxae, 0.15));
