@@ -11,7 +11,11 @@ sample's). Two tables:
   the mean and largest distance in pixels over the joints both have;
 - appearance: per camera, statistics of the grey levels of whole frames (frame 0 of each):
   mean, the share of bright pixels (> 0.25, the fly and the ball), the mean gradient magnitude
-  (sharpness and texture) and the intersection of the two grey-level histograms (1: the same).
+  (sharpness and texture) and the intersection of the two grey-level histograms (1: the same);
+- where the gradient is: over the rows the fly fills in every camera (100-380), frames 0 and 7
+  of each camera pooled, the mean gradient magnitude split by the size of the step (what the
+  pixels with a gradient in each range add to the mean), and the grey of the bright pixels
+  there (above 100 of 255: the fly, the ball's crest): 90th and 99th percentile per camera.
 """
 import collections
 import pathlib
@@ -44,6 +48,51 @@ def appearance(image):
     gy, gx = np.gradient(image)
     histogram, _ = np.histogram(image, bins=64, range=(0.0, 1.0))
     return image.mean(), (image > 0.25).mean(), np.hypot(gx, gy).mean(), histogram / histogram.sum()
+
+
+FLY_ROWS = slice(100, 380)
+STEPS = [(0.0, 0.01), (0.01, 0.02), (0.02, 0.04), (0.04, 0.08), (0.08, np.inf)]
+
+
+def frame(images, camera, index):
+    """The camera's image of a frame, padded or not; None when there is none."""
+    for name in (f"camera_{camera}_img_{index}.jpg", f"camera_{camera}_img_{index:06d}.jpg"):
+        if (images / name).exists():
+            return images / name
+    return None
+
+
+def fly_rows(images):
+    """Per camera, the fly rows of frames 0 and 7 (those that exist)."""
+    rows = {}
+    for camera in range(7):
+        found = [frame(images, camera, f) for f in (0, 7)]
+        rows[camera] = [grey(p)[FLY_ROWS] for p in found if p is not None]
+    return rows
+
+
+def gradient_by_step(crops):
+    magnitude = np.concatenate([np.hypot(*np.gradient(c)).ravel() for c in crops])
+    return [float((magnitude * ((magnitude >= lo) & (magnitude < hi))).mean()) for lo, hi in STEPS], float(
+        magnitude.mean())
+
+
+def where_the_gradient_is(sample, synth):
+    real, ours = fly_rows(sample / "images"), fly_rows(synth / "images")
+    cameras = [c for c in range(7) if real[c] and ours[c]]
+    if not cameras:
+        return
+    print()
+    print("where the gradient is: rows 100-380, frames 0 and 7, real / synthetic")
+    (a, a_mean), (b, b_mean) = (gradient_by_step([x for c in cameras for x in d[c]]) for d in (real, ours))
+    print(f"  mean gradient {a_mean:.4f} / {b_mean:.4f}; what steps of each size add to it:")
+    for (lo, hi), x, y in zip(STEPS, a, b):
+        print(f"    {lo:.2f}-{hi:<4.2f} {x:.4f} / {y:.4f}")
+    print("  bright pixels (grey > 100 of 255), 90th / 99th percentile:")
+    for c in cameras:
+        p = [np.percentile(v[v > 100 / 255], (90, 99)) * 255 for v in (np.concatenate([x.ravel() for x in d[c]])
+                                                                      for d in (real, ours))]
+        print(f"    camera {c}: {p[0][0]:.0f} / {p[1][0]:.0f}, {p[0][1]:.0f} / {p[1][1]:.0f}")
 
 
 def main():
@@ -80,6 +129,7 @@ def main():
               f"{a[2]:>8.4f}/{b[2]:<8.4f} {overlap:>18.3f}")
     if overlaps:
         print(f"{'all':>6} {'':>15} {'':>15} {'':>17} {np.mean(overlaps):>18.3f}")
+    where_the_gradient_is(sample, synth)
 
 
 if __name__ == "__main__":

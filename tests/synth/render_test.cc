@@ -324,8 +324,8 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
   // The thorax alone, seen from the side by the camera that looks most nearly along the body's
   // left-right axis. Along the suture that runs from the wing's base down to between the fore
-  // and middle coxae, the surface is darker than on the plates to either side of it; across
-  // the back, which has no sutures, no such groove.
+  // and middle coxae, the surface is darker than on the plates to either side of it; higher up
+  // the side, where no suture runs, a line is as grey as either side of it.
   const Rig& rig = Fly().rig;
   const FlyModel fly(3);
   FlyGeometry thorax_only;
