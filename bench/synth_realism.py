@@ -15,7 +15,10 @@ sample's). Two tables:
 - where the gradient is: over the rows the fly fills in every camera (100-380), frames 0 and 7
   of each camera pooled, the mean gradient magnitude split by the size of the step (what the
   pixels with a gradient in each range add to the mean), and the grey of the bright pixels
-  there (above 100 of 255: the fly, the ball's crest): 90th and 99th percentile per camera.
+  there (above 100 of 255: the fly, the ball's crest): 90th and 99th percentile per camera;
+  and the outline's sharpness in the side and rear cameras: down each fifth column, from the
+  first black pixel below the holder into the fly (a rise to above 90 of 255 within 15 px), the
+  steepest step per pixel, the rise and its 10-90 % width, medians over the columns.
 """
 import collections
 import pathlib
@@ -93,6 +96,36 @@ def where_the_gradient_is(sample, synth):
         p = [np.percentile(v[v > 100 / 255], (90, 99)) * 255 for v in (np.concatenate([x.ravel() for x in d[c]])
                                                                       for d in (real, ours))]
         print(f"    camera {c}: {p[0][0]:.0f} / {p[1][0]:.0f}, {p[0][1]:.0f} / {p[1][1]:.0f}")
+    print("  the fly's upper outline, frame 0: steepest step, rise (grey levels), 10-90 % width (px):")
+    for c in (0, 1, 5, 6):
+        r, o = (first_image(d / "images", c) for d in (sample, synth))
+        if r is None or o is None:
+            continue
+        a, b = outline_profile(grey(r)), outline_profile(grey(o))
+        if a is not None and b is not None:
+            print(f"    camera {c}: {a[0]:.0f} / {b[0]:.0f}, {a[1]:.0f} / {b[1]:.0f}, {a[2]:.0f} / {b[2]:.0f}")
+
+
+def outline_profile(image):
+    """Medians over the columns of (steepest step, rise, 10-90 % width) at the fly's upper outline,
+    grey levels of 255; None where no column crosses one."""
+    found = []
+    for x in range(150, image.shape[1] - 210, 5):
+        column = image[:, x] * 255.0
+        y = 100
+        while y < 460 and column[y] >= 25:  # the holder
+            y += 1
+        while y < 460 and column[y] < 25:  # the black between it and the fly
+            y += 1
+        if y >= 460 or y + 15 >= image.shape[0]:
+            continue
+        profile = column[y - 6:y + 15]
+        low, high = profile[0], profile[-1]
+        if high < 90:
+            continue
+        width = np.argmax(profile > low + 0.9 * (high - low)) - np.argmax(profile > low + 0.1 * (high - low))
+        found.append((np.diff(profile).max(), high - low, width))
+    return np.median(np.array(found), axis=0) if found else None
 
 
 def main():
