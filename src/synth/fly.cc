@@ -14,10 +14,10 @@ constexpr std::array<const char*, 6> kLegNames = {"RF", "RM", "RH", "LF", "LM", 
 constexpr std::array<const char*, 5> kJointNames = {"body_coxa", "coxa_femur", "femur_tibia", "tibia_tarsus",
                                                     "tarsus_tip"};
 // Segment radii (coxa, femur, tibia, tarsus) at their proximal and distal ends, millimetres,
-// times the body scale. The femur, a club thickest a third of the way down (below), tapers most
-// towards the knee, as in the sample, where the legs' widths at half
-// their peak grey over the background are 24-28 px for femora, 14-20 for tibiae and 12-14 for
-// tarsi (bench/RESULTS.md, "synth: how close").
+// times the body scale. The femur, a club thickest a third of the way down (below; the coxa's
+// end, as thick, covers its narrower start), tapers most towards the knee, as in the sample,
+// where the legs' widths at half their peak grey over the background are 24-28 px for femora,
+// 14-20 for tibiae and 12-14 for tarsi (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kRadii = {0.072, 0.058, 0.040, 0.031};
 constexpr std::array<double, 4> kDistalRadii = {0.068, 0.048, 0.034, 0.026};
 // The femur is thickest this far along it, with this radius (times the body scale).
