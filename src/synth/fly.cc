@@ -319,8 +319,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const Eigen::Vector3d size = third.axes.colwise().norm();
   for (const double y : {1.0, -1.0}) {
     const Eigen::Vector3d centre = third.centre + third.axes * Eigen::Vector3d(0.3, 0.30 * y, 0.85);
-    g.wings.push_back({centre, turn * size.cwiseProduct(Eigen::Vector3d(1.3, 0.48, 0.10)).asDiagonal(),
-                       Part::kWing, 0.62});
+    g.wings.push_back(
+        {centre, turn * size.cwiseProduct(Eigen::Vector3d(1.3, 0.48, 0.10)).asDiagonal(), Part::kWing, 0.62});
   }
   // The thorax's bristles are few long, nearly straight macrochaetae (the sample's side views
   // show a dozen or so, none curling); the head's and abdomen's shorter hair bends back.
