@@ -329,23 +329,24 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, 1.5, &g.bristles);
   const auto legs = LegJoints(pose);
   for (std::size_t l = 0; l < legs.size(); ++l) {
-    const int limb = static_cast<int>(l);
+    // A capsule of limb l from its thick end a (radius r_a) to b (radius r_b).
+    const auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r_a, double r_b,
+                         int seg) {
+      // The coxae, thick and pale against the thorax, let more of it show through.
+      g.capsules.push_back({a, b, r_a * s, Part::kLeg, kLegAlbedo[seg], seg == 0 ? 0.85 : 1.0, r_b / r_a,
+                            static_cast<int>(l)});
+    };
     for (int seg = 0; seg < 4; ++seg) {
       const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];
-      // The coxae, thick and pale against the thorax, let more of it show through.
-      const double opacity = seg == 0 ? 0.85 : 1.0;
-      if (seg == 1) {
-        // The femur is a club: it swells from the trochanter to its thickest a third of the way
-        // down and tapers from there to the knee (two capsules, each from its thick end).
-        const Eigen::Vector3d thickest = from + kFemurSwell * (to - from);
-        g.capsules.push_back({thickest, from, kFemurThickest * s, Part::kLeg, kLegAlbedo[seg], opacity,
-                              kRadii[seg] / kFemurThickest, limb});
-        g.capsules.push_back({thickest, to, kFemurThickest * s, Part::kLeg, kLegAlbedo[seg], opacity,
-                              kDistalRadii[seg] / kFemurThickest, limb});
+      if (seg != 1) {
+        add(from, to, kRadii[seg], kDistalRadii[seg], seg);
         continue;
       }
-      g.capsules.push_back({from, to, kRadii[seg] * s, Part::kLeg, kLegAlbedo[seg], opacity,
-                            kDistalRadii[seg] / kRadii[seg], limb});
+      // The femur is a club: it swells from the trochanter to its thickest a third of the way
+      // down and tapers from there to the knee (two capsules, each from its thick end).
+      const Eigen::Vector3d thickest = from + kFemurSwell * (to - from);
+      add(thickest, from, kFemurThickest, kRadii[seg], seg);
+      add(thickest, to, kFemurThickest, kDistalRadii[seg], seg);
     }
   }
   return g;

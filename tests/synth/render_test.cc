@@ -332,9 +332,8 @@ TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
   for (const Ellipsoid& e : fly.Geometry(StandingPose()).ellipsoids)
     if (e.part == Part::kThorax) thorax_only.ellipsoids.push_back(e);
   ASSERT_EQ(thorax_only.ellipsoids.size(), 1u);
-  Scene scene = MakeScene(thorax_only, fly, AnimalFrame(rig));
-  scene.ball_radius = 0.0;
-  scene.holder_edge = scene.up * 1000.0;  // out of view
+  Scene scene = EmptyScene();
+  scene.fly = MakeScene(thorax_only, fly, AnimalFrame(rig)).fly;
   const Ellipsoid& thorax = scene.fly.ellipsoids[0];
   const Eigen::Vector3d right = thorax.axes.col(1).normalized();
   const CameraGroup cameras = TrueCameras(rig, 3);
