@@ -65,6 +65,72 @@ void BlendLevels(const float* s, const float* const* levels, int n, float step, 
   }
 }
 
+// o[x] for x < n: the defocus (signed, px) of depth d[x], 0 where nothing is there (+inf). In
+// SIMD lanes, the same arithmetic as the tail's.
+void OwnDefocus(const float* d, int n, float scale, float offset, float limit, float* o) {
+  using namespace cv;
+  constexpr float kNothing = std::numeric_limits<float>::max();  // depths beyond: +inf
+  int x = 0;
+#if CV_SIMD
+  const v_float32 scales = vx_setall_f32(scale), offsets = vx_setall_f32(offset), low = vx_setall_f32(-limit),
+                  high = vx_setall_f32(limit), nothing = vx_setall_f32(kNothing);
+  for (; x + v_float32::nlanes <= n; x += v_float32::nlanes) {
+    const v_float32 z = vx_load(d + x);
+    const v_float32 own = v_min(v_max(z * scales + offsets, low), high);
+    v_store(o + x, v_select(z > nothing, vx_setzero_f32(), own));
+  }
+#endif
+  for (; x < n; ++x) o[x] = d[x] > kNothing ? 0.0f : std::clamp(d[x] * scale + offset, -limit, limit);
+}
+
+// s[x] for x < n: the larger of |o[x]| and the defocus spread over the pixel from its 2 x 2
+// block, front[(x + odd) / 2], or back[(x + odd) / 2] where nothing is there (d[x] +inf).
+void SpreadDefocus(const float* o, const float* d, const float* front, const float* back, bool odd, int n,
+                   float* s) {
+  using namespace cv;
+  constexpr float kNothing = std::numeric_limits<float>::max();
+  const auto one = [&](int x, int h) {
+    s[x] = std::max({std::abs(o[x]), front[h], d[x] > kNothing ? back[h] : 0.0f});
+  };
+  int x = 0;
+  if (odd && n > 0) one(x++, 0), ++front, ++back;  // then pixels x, x + 1 share block (x - 1) / 2
+#if CV_SIMD
+  constexpr int kLanes = v_float32::nlanes;
+  const v_float32 nothing = vx_setall_f32(kNothing), zero = vx_setzero_f32();
+  for (; x + 2 * kLanes <= n; x += 2 * kLanes) {
+    const int h = (x - (odd ? 1 : 0)) / 2;
+    v_float32 front_pair[2], back_pair[2];  // each block's value twice over, for its two pixels
+    v_zip(vx_load(front + h), vx_load(front + h), front_pair[0], front_pair[1]);
+    v_zip(vx_load(back + h), vx_load(back + h), back_pair[0], back_pair[1]);
+    for (int i = 0; i < 2; ++i) {
+      const int at = x + i * kLanes;
+      const v_float32 behind = v_select(vx_load(d + at) > nothing, back_pair[i], zero);
+      v_store(s + at, v_max(v_max(v_abs(vx_load(o + at)), front_pair[i]), behind));
+    }
+  }
+#endif
+  for (; x < n; ++x) one(x, (x - (odd ? 1 : 0)) / 2);
+}
+
+// The least and most of v[0, n), n > 0.
+std::pair<float, float> Range(const float* v, int n) {
+  using namespace cv;
+  float least = v[0], most = v[0];
+  int x = 0;
+#if CV_SIMD
+  if (n >= v_float32::nlanes) {
+    v_float32 lows = vx_load(v), highs = lows;
+    for (x = v_float32::nlanes; x + v_float32::nlanes <= n; x += v_float32::nlanes) {
+      const v_float32 values = vx_load(v + x);
+      lows = v_min(lows, values), highs = v_max(highs, values);
+    }
+    least = v_reduce_min(lows), most = v_reduce_max(highs);
+  }
+#endif
+  for (; x < n; ++x) least = std::min(least, v[x]), most = std::max(most, v[x]);
+  return {least, most};
+}
+
 // How far a Gaussian blur of that sigma reaches, both as the kernels here gather and as a
 // defocused pixel spreads over its neighbours (3 sigma: beyond, the tail adds under 0.5 %).
 int Reach(double sigma) { return static_cast<int>(std::ceil(3.0 * sigma)); }
@@ -126,20 +192,12 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   const cv::Rect around = cv::Rect(x0, y0, inner.br().x + margin - x0, inner.br().y + margin - y0) & image;
   const cv::Rect local(0, 0, around.width, around.height);
   const cv::Mat z = depth(around);
-  cv::Mat own = Resized(b.own, local, CV_32FC1), empty = Resized(b.empty, local, CV_8UC1);
+  cv::Mat own = Resized(b.own, local, CV_32FC1);
   const float scale = static_cast<float>(lens.sigma_per_unit);
   const float offset = static_cast<float>(-lens.sigma_per_unit * lens.focus);
   const float limit = static_cast<float>(lens.max_sigma);
-  for (int y = 0; y < around.height; ++y) {
-    const float* d = z.ptr<float>(y);
-    float* o = own.ptr<float>(y);
-    std::uint8_t* e = empty.ptr<std::uint8_t>(y);
-    for (int x = 0; x < around.width; ++x) {
-      const bool nothing = d[x] > std::numeric_limits<float>::max();  // +inf
-      e[x] = nothing ? 255 : 0;
-      o[x] = nothing ? 0.0f : std::clamp(d[x] * scale + offset, -limit, limit);
-    }
-  }
+  for (int y = 0; y < around.height; ++y)
+    OwnDefocus(z.ptr<float>(y), around.width, scale, offset, limit, own.ptr<float>(y));
   // The levels each 2 x 2 block's most defocus in front of and behind the plane reaches, at half
   // resolution (the image's even pixels).
   const cv::Rect half_local(0, 0, (around.width + 1) / 2, (around.height + 1) / 2);
@@ -201,21 +259,24 @@ void BlurOutOfFocus(const cv::Mat& shade, const cv::Mat& depth, const Lens& lens
   // most's.)
   b.tile_defocus.assign(static_cast<std::size_t>(columns) * rows,
                         {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()});
+  // (Per row, the defocus each of its blocks spreads, in front and behind: at.x / 2 onwards.)
+  const int blocks = (at.x + inner.width + 1) / 2 - at.x / 2;
+  b.block_front.resize(blocks), b.block_back.resize(blocks);
   for (int y = 0; y < inner.height; ++y) {
     const int ly = at.y + y;
-    const float* o = own.ptr<float>(ly) + at.x;
-    const std::uint8_t* e = empty.ptr<std::uint8_t>(ly) + at.x;
     const std::uint8_t *f = halo[0].ptr<std::uint8_t>(ly / 2), *k = halo[1].ptr<std::uint8_t>(ly / 2);
-    float* s = defocus.ptr<float>(y);
-    for (int x = 0; x < inner.width; ++x) {
-      const int hx = (at.x + x) / 2;
-      s[x] = std::max({std::abs(o[x]), level_sigma[f[hx]], e[x] ? level_sigma[k[hx]] : 0.0f});
+    for (int h = 0; h < blocks; ++h) {
+      b.block_front[h] = level_sigma[f[at.x / 2 + h]];
+      b.block_back[h] = level_sigma[k[at.x / 2 + h]];
     }
+    float* s = defocus.ptr<float>(y);
+    SpreadDefocus(own.ptr<float>(ly) + at.x, z.ptr<float>(ly) + at.x, b.block_front.data(),
+                  b.block_back.data(), at.x % 2 == 1, inner.width, s);
     std::pair<float, float>* tiles = &b.tile_defocus[static_cast<std::size_t>(y / kTile) * columns];
     for (int column = 0; column < columns; ++column) {
       const auto [least, most] =
-          std::minmax_element(s + column * kTile, s + std::min(inner.width, (column + 1) * kTile));
-      tiles[column] = {std::min(tiles[column].first, *least), std::max(tiles[column].second, *most)};
+          Range(s + column * kTile, std::min(inner.width, (column + 1) * kTile) - column * kTile);
+      tiles[column] = {std::min(tiles[column].first, least), std::max(tiles[column].second, most)};
     }
   }
   b.tile_levels.resize(b.tile_defocus.size());

@@ -57,9 +57,10 @@ struct CamCapsule {
   int limb;
 };
 
-// Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (`inline` here and below: called per pixel
-// from two places, where GCC would otherwise stop inlining them, 20 % of the render time.)
-inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d, Eigen::Vector3d* unit) {
+// Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (Always inlined, as HitAt below: called per
+// pixel from several places, where GCC would otherwise keep some calls, 7-20 % of a render.)
+[[gnu::always_inline]] inline double IntersectEllipsoid(const CamEllipsoid& e, const Eigen::Vector3d& d,
+                                                        Eigen::Vector3d* unit) {
   const Eigen::Vector3d md = e.inverse * d;
   const Eigen::Vector3d& mc = e.unit_centre;
   const double a = md.squaredNorm(), b = -2.0 * md.dot(mc), c = mc.squaredNorm() - 1.0;
@@ -184,7 +185,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
 }
 
 // The ray d's hit on e, which it meets at t.
-EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
+[[gnu::always_inline]] inline EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
   EllipsoidHit hit;
   hit.d = d;
   hit.view = -d.normalized();
@@ -399,7 +400,9 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
       ++end;
     touched.clear();
     for (std::size_t k = first; k < end; ++k) {
+      const double nearest_z = capsules[k].shape.NearestZ();
       ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+        if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there (often the body)
         const Eigen::Vector3d unit_d = ray(x, y).normalized();
         Eigen::Vector3d normal;
         const double t = capsules[k].shape.Intersect(unit_d, &normal);

@@ -19,7 +19,8 @@ struct Lens {
 
 // Images BlurOutOfFocus works in, kept between calls so that their memory is reused.
 struct DefocusBuffers {
-  cv::Mat own, empty, spread, half, up;
+  cv::Mat own, spread, half, up;
+  std::vector<float> block_front, block_back;  // per 2 x 2 block of a row, the defocus it spreads
   cv::Mat front, back, mask, dilated, front_halo, back_halo;  // at half resolution, levels of defocus
   std::vector<cv::Mat> levels;                                // the region blurred at each level of defocus
   std::vector<std::pair<float, float>> tile_defocus;  // per tile of the region, its least and most defocus
