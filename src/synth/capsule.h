@@ -83,7 +83,8 @@ inline RayCapsule::RayCapsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b
     if (h < 0.0) return -1.0;
     if (qa != 0.0) {
       const double root = std::sqrt(h);
-      const double t0 = (-qb - root) / qa, t1 = (-qb + root) / qa;
+      const double inverse_qa = 1.0 / qa;  // (one division, not two)
+      const double t0 = (-qb - root) * inverse_qa, t1 = (-qb + root) * inverse_qa;
       const double near = std::min(t0, t1), far = std::max(t0, t1);
       for (const double t : {far, near}) {
         const double y = origin_y_ + t * du;
@@ -111,7 +112,8 @@ inline RayCapsule::RayCapsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b
     // cone there.
     const Eigen::Vector3d p = best * d - a_;
     const double y = origin_y_ + best * du, q = std::sqrt(std::max(0.0, p.squaredNorm() - y * y));
-    *normal = (p - (y - q * tangent_) * u_).normalized();
+    const Eigen::Vector3d outward = p - (y - q * tangent_) * u_;
+    *normal = outward * (1.0 / std::sqrt(outward.squaredNorm()));  // (one division, not three)
   }
   return best;
 }

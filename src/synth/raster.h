@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 
 #include "df3d/geometry/camera.h"
@@ -37,6 +38,9 @@ inline double ValueNoise(const Eigen::Vector3d& p) {
   const double x11 = lerp(Hash(hx0 + hy1 + hz1), Hash(hx1 + hy1 + hz1), u);
   return lerp(lerp(x00, x10, v), lerp(x01, x11, v), w) * (1.0 / 0xffffff);
 }
+
+// v / |v| (v not zero), with one division where Eigen's normalized() takes one per coefficient.
+[[gnu::always_inline]] inline Eigen::Vector3d Unit(const Eigen::Vector3d& v) { return v * (1.0 / std::sqrt(v.squaredNorm())); }
 
 // The rays through a camera's pixels, with z = 1 (synthetic cameras have no distortion); the
 // focal lengths inverted once, as a division per pixel is a tenth of the time a pixel takes.

@@ -154,10 +154,9 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   // An abdominal segment is shaded as part of the whole abdomen, a smooth tube: its normal mostly
   // across its axis, so that the segments do not show as separate rings.
   const Eigen::Vector3d normal =
-      ce.part == Part::kAbdomen
-          ? Eigen::Vector3d(
-                (ce.inverse.transpose() * Eigen::Vector3d(0.3 * unit.x(), unit.y(), unit.z())).normalized())
-          : hit.normal;
+      ce.part == Part::kAbdomen ? Eigen::Vector3d(Unit(ce.inverse.transpose() *
+                                                       Eigen::Vector3d(0.3 * unit.x(), unit.y(), unit.z())))
+                                : hit.normal;
   double albedo = ce.albedo;
   if (ce.part == Part::kAbdomen) {
     // A segment: a dark tergite band near its back edge (unit x = +1 is its front), broad and
@@ -173,8 +172,8 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
   // show the eyes smooth).
-  double hair = ce.part == Part::kEye ? 0.95 + 0.10 * ValueNoise(world / 0.012)
-                                      : 0.92 + 0.16 * ValueNoise(world / 0.02);
+  double hair = ce.part == Part::kEye ? 0.95 + 0.10 * ValueNoise(world * (1.0 / 0.012))
+                                      : 0.92 + 0.16 * ValueNoise(world * (1.0 / 0.02));
   if (ce.part == Part::kThorax) {
     // The thorax's bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =
@@ -188,17 +187,17 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
 [[gnu::always_inline]] inline EllipsoidHit HitAt(const CamEllipsoid& e, const Eigen::Vector3d& d, double t) {
   EllipsoidHit hit;
   hit.d = d;
-  hit.view = -d.normalized();
+  hit.view = -Unit(d);
   hit.t = t;
   hit.unit = t * (e.inverse * d) - e.unit_centre;  // as intersected
-  hit.normal = (e.inverse.transpose() * hit.unit).normalized();
+  hit.normal = Unit(e.inverse.transpose() * hit.unit);
   return hit;
 }
 
 // A body surface's opacity: it lets what is behind show through where it turns away.
 double OpacityOf(const CamEllipsoid& e, const EllipsoidHit& hit) {
-  return std::min(1.0,
-                  std::abs(hit.normal.dot(hit.view)) / (e.part == Part::kEye ? kEyeOutline : kSoftOutline));
+  return std::min(1.0, std::abs(hit.normal.dot(hit.view)) *
+                           (e.part == Part::kEye ? 1.0 / kEyeOutline : 1.0 / kSoftOutline));
 }
 
 // The still ellipsoid of `still` that is exactly `e`, or null.
@@ -229,7 +228,7 @@ cv::Rect DrawFringe(const Camera& camera, const CamEllipsoid& e, const cv::Mat& 
     const Eigen::Vector3d closest = t * md - e.unit_centre;
     const double beyond = (closest.norm() - 1.0) / fringe.reach;
     if (t <= 0.0 || beyond <= 0.0 || beyond >= 1.0 || t * d.z() >= depth.at<float>(y, x)) return;
-    const double streak = ValueNoise(closest.normalized() * fringe.streaks);
+    const double streak = ValueNoise(Unit(closest) * fringe.streaks);
     const double streak2 = streak * streak;
     const double opacity = std::min(1.0, fringe.density * streak2 * streak2 * (1.0 - beyond));
     float& s = shade.at<float>(y, x);
@@ -273,62 +272,50 @@ cv::Rect DrawWing(const Camera& camera, const Eigen::Matrix3d& rotation, const E
   return box;
 }
 
-// Draws the fly over what is there: the nearest of the body's ellipsoids at each pixel (in `b`:
-// `surface`, the primitive's index, ellipsoids then capsules, -1 for none; `ray_length`, the
-// ray's t there; `layers`), then the body's shading where it is nearest, so that its costly
-// texture is computed once per pixel (once per camera for an ellipsoid that is exactly one of
-// `still`), then the hair standing out of its outline, the legs over it, then the bristles and
-// the wings. On entry `surface` is -1 and `layers` 0 everywhere.
-// Returns a box that holds every pixel it drew.
-cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
-                 const std::vector<StillEllipsoid>& still, RenderBuffers& b) {
+// The body's ellipsoids as a camera sees them, with the pixels each may cover.
+struct BodyInCamera {
+  std::vector<CamEllipsoid> ellipsoids;
+  std::vector<cv::Rect> boxes;
+  std::vector<EllipsoidSilhouette> silhouettes;
+  std::vector<const StillEllipsoid*> cached;  // those computed once (the same footprint), or null
+  std::vector<Eigen::Vector3d> up_local;      // `up` in each one's unit sphere coordinates
+};
+
+// The legs' (and antennae's) capsules as a camera sees them.
+struct LimbsInCamera {
+  std::vector<CamCapsule> capsules;
+  std::vector<cv::Rect> boxes;
+  std::vector<CapsuleSilhouette> silhouettes;
+};
+
+// Draws the body's ellipsoids: the nearest at each pixel (in `b`: `surface`, its index, -1 for
+// none; `ray_length`, the ray's t there; `layers`, how many the ray meets), then its shading
+// where it is nearest, so that its costly texture is computed once per pixel (once per camera
+// for one that is cached).
+void DrawBody(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen::Vector3d& up_cam,
+              const BodyInCamera& body, RenderBuffers& b) {
   cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface, &ray_length = b.ray_length;
   const PixelRays ray(camera);
-  const Eigen::Matrix3d rotation = camera.RotationMatrix();
-  const Eigen::Vector3d up_cam = rotation * up;
+  const std::vector<CamEllipsoid>& ellipsoids = body.ellipsoids;
+  const int count = static_cast<int>(ellipsoids.size());
   ray_length.create(depth.rows, depth.cols, CV_64FC1);  // t of the nearest ellipsoid, where one is
-  const auto nearer = [&](int x, int y, double z, int index) {
-    float& d = depth.at<float>(y, x);
-    if (!(z < d)) return false;
-    d = static_cast<float>(z);
-    surface.at<std::int16_t>(y, x) = static_cast<std::int16_t>(index);
-    return true;
-  };
-
-  std::vector<CamEllipsoid> ellipsoids;
-  std::vector<cv::Rect> ellipsoid_boxes;
-  std::vector<EllipsoidSilhouette> ellipsoid_silhouettes;
-  for (const Ellipsoid& e : fly.ellipsoids) {
-    ellipsoids.push_back(InCamera(camera, rotation, e));
-    ellipsoid_boxes.push_back(EllipsoidFootprint(camera, ellipsoids.back()));
-    ellipsoid_silhouettes.emplace_back(camera, ellipsoids.back().centre, ellipsoids.back().inverse);
-  }
-  std::vector<CamCapsule> capsules;
-  std::vector<cv::Rect> capsule_boxes;
-  std::vector<CapsuleSilhouette> capsule_silhouettes;
-  for (const Capsule& c : fly.capsules) {
-    capsules.push_back(InCamera(camera, c));
-    capsule_boxes.push_back(CapsuleFootprint(camera, capsules.back()));
-    const RayCapsule& shape = capsules.back().shape;
-    capsule_silhouettes.emplace_back(camera, shape.a(), shape.b(), shape.radius_a(), shape.radius_b());
-  }
-  const int first_capsule = static_cast<int>(ellipsoids.size());
-  // Those computed once (the same footprint), at their footprint's pixel.
-  std::vector<const StillEllipsoid*> cached;
-  for (const Ellipsoid& e : fly.ellipsoids) cached.push_back(FindStill(still, e));
   const auto at = [](const StillEllipsoid& c, const cv::Mat& values, int x, int y) {
     return values.at<double>(y - c.box.y, x - c.box.x);
   };
-
-  for (int k = 0; k < first_capsule; ++k) {
-    ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
+  for (int k = 0; k < count; ++k) {
+    const StillEllipsoid* cached = body.cached[k];
+    ForEachPixel(body.silhouettes[k], body.boxes[k], [&](int x, int y) {
       const Eigen::Vector3d d = ray(x, y);
       Eigen::Vector3d unit;
-      const double t =
-          cached[k] ? at(*cached[k], cached[k]->t, x, y) : IntersectEllipsoid(ellipsoids[k], d, &unit);
+      const double t = cached ? at(*cached, cached->t, x, y) : IntersectEllipsoid(ellipsoids[k], d, &unit);
       if (t <= 0.0) return;
       ++b.layers.at<std::uint8_t>(y, x);
-      if (nearer(x, y, t * d.z(), k)) ray_length.at<double>(y, x) = t;
+      float& nearest = depth.at<float>(y, x);
+      const double z = t * d.z();
+      if (!(z < nearest)) return;
+      nearest = static_cast<float>(z);
+      surface.at<std::int16_t>(y, x) = static_cast<std::int16_t>(k);
+      ray_length.at<double>(y, x) = t;
     });
   }
   // The body, where it is nearest: shaded and textured once per pixel. Its outline is soft:
@@ -336,16 +323,14 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   // translucent cuticle and its hair do. Behind it is the background, or the next of the body's
   // parts along the ray, which is shaded there too (only at these few pixels), so that the head
   // merges into the thorax and the abdomen's segments into each other.
-  std::vector<Eigen::Vector3d> up_local;
-  for (const CamEllipsoid& e : ellipsoids) up_local.push_back((e.inverse * up_cam).normalized());
   // The grey level behind the outline of ellipsoid `front` (met at t) at a pixel whose ray meets
   // `layers` ellipsoids, over the background `background`.
   const auto behind = [&](int front, int x, int y, const Eigen::Vector3d& d, double t, int layers,
                           double background) {
     int next = -1;
     double next_t = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < first_capsule; ++j) {
-      if (j == front || !ellipsoid_boxes[j].contains(cv::Point(x, y))) continue;
+    for (int j = 0; j < count; ++j) {
+      if (j == front || !body.boxes[j].contains(cv::Point(x, y))) continue;
       Eigen::Vector3d unit;
       const double tj = IntersectEllipsoid(ellipsoids[j], d, &unit);
       if (tj >= t && tj < next_t) next = j, next_t = tj;
@@ -354,40 +339,42 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     const EllipsoidHit hit = HitAt(ellipsoids[next], d, next_t);
     const double opacity =
         layers > 2 ? 1.0 : OpacityOf(ellipsoids[next], hit);  // a third part behind is not shaded
-    return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], up_local[next], hit) +
+    return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], body.up_local[next], hit) +
            (1.0 - opacity) * background;
   };
-  for (int k = 0; k < first_capsule; ++k) {
-    ForEachPixel(ellipsoid_silhouettes[k], ellipsoid_boxes[k], [&](int x, int y) {
+  for (int k = 0; k < count; ++k) {
+    const StillEllipsoid* cached = body.cached[k];
+    ForEachPixel(body.silhouettes[k], body.boxes[k], [&](int x, int y) {
       if (surface.at<std::int16_t>(y, x) != k) return;
       float& s = shade.at<float>(y, x);
       const int layers = b.layers.at<std::uint8_t>(y, x);
       const Eigen::Vector3d d = ray(x, y);
       const double t = ray_length.at<double>(y, x);
       double opacity, grey;
-      if (cached[k]) {
-        opacity = at(*cached[k], cached[k]->opacity, x, y), grey = at(*cached[k], cached[k]->grey, x, y);
+      if (cached) {
+        opacity = at(*cached, cached->opacity, x, y), grey = at(*cached, cached->grey, x, y);
       } else {
         const EllipsoidHit hit = HitAt(ellipsoids[k], d, t);
         opacity = OpacityOf(ellipsoids[k], hit);
-        grey = ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], up_local[k], hit);
+        grey = ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[k], body.up_local[k], hit);
       }
       const double back = opacity < 1.0 && layers > 1 ? behind(k, x, y, d, t, layers, s) : s;
       s = static_cast<float>(opacity * grey + (1.0 - opacity) * back);
     });
   }
-  // Hair stands out of the body's outline (not the eyes', which are bare).
-  cv::Rect drawn;
-  for (int k = 0; k < first_capsule; ++k) {
-    const Part part = ellipsoids[k].part;
-    if (part != Part::kThorax && part != Part::kHead && part != Part::kAbdomen) continue;
-    drawn |= DrawFringe(camera, ellipsoids[k], surface, depth, shade);
-  }
-  // Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
-  // that a leg over the body shows as a faint outline and one over the background as a soft
-  // bright line. Nearly flat shading, cheap enough to compute at every pixel nearer than what is
-  // there. A limb's segments are drawn as one body: each pixel takes the most opaque of them, so
-  // that at a joint, where two overlap, their rims do not add up to a bright knob.
+}
+
+// Draws the legs over what is there (`surface` first_index plus the limb's first capsule).
+// Legs are translucent: a bright core and dimmer rims that let what is behind show through, so
+// that a leg over the body shows as a faint outline and one over the background as a soft
+// bright line. Nearly flat shading, cheap enough to compute at every pixel nearer than what is
+// there. A limb's segments are drawn as one body: each pixel takes the most opaque of them, so
+// that at a joint, where two overlap, their rims do not add up to a bright knob.
+void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const LimbsInCamera& limbs,
+               int first_index, RenderBuffers& b) {
+  cv::Mat &shade = b.shade, &depth = b.depth, &surface = b.surface;
+  const PixelRays ray(camera);
+  const std::vector<CamCapsule>& capsules = limbs.capsules;
   const cv::Vec3f kNoLimb(0.0f, 0.0f, std::numeric_limits<float>::infinity());
   if (b.limb.size() != depth.size()) {  // kept at kNoLimb between limbs
     b.limb.create(depth.rows, depth.cols, CV_32FC3);
@@ -400,26 +387,27 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
       ++end;
     touched.clear();
     for (std::size_t k = first; k < end; ++k) {
-      const double nearest_z = capsules[k].shape.NearestZ();
-      ForEachPixel(capsule_silhouettes[k], capsule_boxes[k], [&](int x, int y) {
+      const CamCapsule& capsule = capsules[k];
+      const double nearest_z = capsule.shape.NearestZ();
+      ForEachPixel(limbs.silhouettes[k], limbs.boxes[k], [&](int x, int y) {
         if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there (often the body)
-        const Eigen::Vector3d unit_d = ray(x, y).normalized();
+        const Eigen::Vector3d unit_d = Unit(ray(x, y));
         Eigen::Vector3d normal;
-        const double t = capsules[k].shape.Intersect(unit_d, &normal);
+        const double t = capsule.shape.Intersect(unit_d, &normal);
         const double z = t * unit_d.z();
         if (t <= 0.0 || !(z < depth.at<float>(y, x))) return;
         const double facing = std::abs(normal.dot(unit_d));
         const double opacity =
-            capsules[k].opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
+            capsule.opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
         cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
         if (limb[0] <= 0.0f) touched.push_back(y * depth.cols + x);
         if (opacity > limb[0]) {
           // The cuticle's hair and bristles mottle it, on the leg (its coordinates from the
           // segment's start, turned into the world's, so that every camera sees the same).
-          const Eigen::Vector3d on_leg = rotation.transpose() * (t * unit_d - capsules[k].shape.a());
-          const double hair = 0.90 + 0.20 * ValueNoise(on_leg / 0.025);
+          const Eigen::Vector3d on_leg = rotation.transpose() * (t * unit_d - capsule.shape.a());
+          const double hair = 0.90 + 0.20 * ValueNoise(on_leg * (1.0 / 0.025));
           limb[0] = static_cast<float>(opacity);
-          limb[1] = static_cast<float>(capsules[k].albedo * (0.62 + 0.38 * facing) * hair);
+          limb[1] = static_cast<float>(capsule.albedo * (0.62 + 0.38 * facing) * hair);
         }
         limb[2] = std::min(limb[2], static_cast<float>(z));
       });
@@ -428,41 +416,77 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
     for (const int i : touched) {
       cv::Vec3f& limb = b.limb.at<cv::Vec3f>(i);
       depth.at<float>(i) = limb[2];
-      surface.at<std::int16_t>(i) = static_cast<std::int16_t>(first_capsule + first);
+      surface.at<std::int16_t>(i) = static_cast<std::int16_t>(first_index + first);
       float& s = shade.at<float>(i);
       s = limb[0] * limb[1] + (1.0f - limb[0]) * s;
       limb = kNoLimb;
     }
     first = end;
   }
-  for (const cv::Rect& box : ellipsoid_boxes) drawn |= box;
-  for (const cv::Rect& box : capsule_boxes) drawn |= box;
-  // Bristles, thinner than the pixels they cross: each is drawn kBristleWidth wide where it is
-  // thinner, as opaque as the share of that width it covers, so that it shows as a faint line,
-  // not a broken one.
-  for (const Capsule& bristle : fly.bristles) {
-    const double pixels = camera.intrinsics[0] / camera.WorldToCamera(bristle.a).z();  // per unit
-    Capsule wide = bristle;
-    wide.radius = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
-    wide.taper = 1.0;
-    const CamCapsule hair = InCamera(camera, wide);
-    const Eigen::Vector3d base = hair.shape.a(), axis = hair.shape.b() - base;
-    const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
-    const cv::Rect box = CapsuleFootprint(camera, hair);
-    drawn |= box;
-    ForEachPixel(
-        CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius, wide.radius), box, [&](int x, int y) {
-          const Eigen::Vector3d unit_d = ray(x, y).normalized();
-          const double t = hair.shape.Intersect(unit_d, nullptr);
-          if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
-          const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
-          const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
-          float& s = shade.at<float>(y, x);
-          s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
-        });
+}
+
+// Draws a bristle, thinner than the pixels it crosses: kBristleWidth wide where it is thinner,
+// as opaque as the share of that width it covers, so that it shows as a faint line, not a
+// broken one. Returns the box it may have drawn in.
+cv::Rect DrawBristle(const Camera& camera, const Capsule& bristle, cv::Mat& shade, const cv::Mat& depth) {
+  const PixelRays ray(camera);
+  const double pixels = camera.intrinsics[0] / camera.WorldToCamera(bristle.a).z();  // per unit
+  Capsule wide = bristle;
+  wide.radius = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
+  wide.taper = 1.0;
+  const CamCapsule hair = InCamera(camera, wide);
+  const Eigen::Vector3d base = hair.shape.a(), axis = hair.shape.b() - base;
+  const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
+  const cv::Rect box = CapsuleFootprint(camera, hair);
+  ForEachPixel(
+      CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius, wide.radius), box, [&](int x, int y) {
+        const Eigen::Vector3d unit_d = Unit(ray(x, y));
+        const double t = hair.shape.Intersect(unit_d, nullptr);
+        if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
+        const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+        const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
+        float& s = shade.at<float>(y, x);
+        s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
+      });
+  return box;
+}
+
+// Draws the fly over what is there: the body's ellipsoids (DrawBody), the hair standing out of
+// its outline, the legs over it, then the bristles and the wings. In `b`, `surface` holds each
+// pixel's nearest primitive, ellipsoids then capsules (-1 for none); on entry it is -1 and
+// `layers` 0 everywhere. Returns a box that holds every pixel it drew.
+cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
+                 const std::vector<StillEllipsoid>& still, RenderBuffers& b) {
+  const Eigen::Matrix3d rotation = camera.RotationMatrix();
+  const Eigen::Vector3d up_cam = rotation * up;
+  BodyInCamera body;
+  for (const Ellipsoid& e : fly.ellipsoids) {
+    const CamEllipsoid& ce = body.ellipsoids.emplace_back(InCamera(camera, rotation, e));
+    body.boxes.push_back(EllipsoidFootprint(camera, ce));
+    body.silhouettes.emplace_back(camera, ce.centre, ce.inverse);
+    body.cached.push_back(FindStill(still, e));
+    body.up_local.push_back((ce.inverse * up_cam).normalized());
   }
-  for (const Ellipsoid& wing : fly.wings) drawn |= DrawWing(camera, rotation, wing, shade, depth);
-  return drawn & cv::Rect(0, 0, depth.cols, depth.rows);
+  LimbsInCamera limbs;
+  for (const Capsule& c : fly.capsules) {
+    const CamCapsule& cc = limbs.capsules.emplace_back(InCamera(camera, c));
+    limbs.boxes.push_back(CapsuleFootprint(camera, cc));
+    limbs.silhouettes.emplace_back(camera, cc.shape.a(), cc.shape.b(), cc.shape.radius_a(),
+                                   cc.shape.radius_b());
+  }
+  DrawBody(camera, rotation, up_cam, body, b);
+  // Hair stands out of the body's outline (not the eyes', which are bare).
+  cv::Rect drawn;
+  for (const CamEllipsoid& e : body.ellipsoids) {
+    if (e.part != Part::kThorax && e.part != Part::kHead && e.part != Part::kAbdomen) continue;
+    drawn |= DrawFringe(camera, e, b.surface, b.depth, b.shade);
+  }
+  DrawLimbs(camera, rotation, limbs, static_cast<int>(body.ellipsoids.size()), b);
+  for (const cv::Rect& box : body.boxes) drawn |= box;
+  for (const cv::Rect& box : limbs.boxes) drawn |= box;
+  for (const Capsule& bristle : fly.bristles) drawn |= DrawBristle(camera, bristle, b.shade, b.depth);
+  for (const Ellipsoid& wing : fly.wings) drawn |= DrawWing(camera, rotation, wing, b.shade, b.depth);
+  return drawn & cv::Rect(0, 0, b.depth.cols, b.depth.rows);
 }
 
 // The depth a camera is focused at: where its ray through the thorax's centre meets the nearest
@@ -597,7 +621,7 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
     const cv::Rect box = CapsuleFootprint(camera_, cc);
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
-      const Eigen::Vector3d unit_d = ray(pixels[k].x, pixels[k].y).normalized();
+      const Eigen::Vector3d unit_d = Unit(ray(pixels[k].x, pixels[k].y));
       const double t = cc.shape.Intersect(unit_d, nullptr);
       if (t > 0.0 && t * unit_d.z() < depth[k]) depth[k] = static_cast<float>(t * unit_d.z());
     }
