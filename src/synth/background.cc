@@ -186,19 +186,23 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
 // grey as far below the edge as it is above, dimmer further up, blurred by the gloss. In the
 // sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
 // the holder is otherwise dark.
-cv::Rect ReflectFly(const HolderView& holder, RenderBuffers& b) {
+cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers& b) {
   constexpr int kGlossPx = 13;  // the blur of the reflection: twice a box this wide (sigma 5.3 px)
   const std::vector<double>& edge = holder.edge;
   const int lowest = holder.mirrored_row.rows;
-  if (lowest <= 0 || holder.reflectance <= 0.0) return {};
+  const cv::Rect columns_of_fly = fly & cv::Rect(0, 0, b.shade.cols, b.shade.rows);
+  if (lowest <= 0 || holder.reflectance <= 0.0 || columns_of_fly.empty()) return {};
   b.reflection.create(lowest, b.shade.cols, CV_32FC1);
-  b.reflection.setTo(0.0f);
+  // Zero over the fly's columns and as far beyond as the blur below writes and reads.
+  const int reach = 3 * kGlossPx;
+  const int clear_first = std::max(0, columns_of_fly.x - reach);
+  b.reflection.colRange(clear_first, std::min(b.shade.cols, columns_of_fly.br().x + reach)).setTo(0.0f);
   int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
   for (int y = 0; y < lowest; ++y) {
     float* row = b.reflection.ptr<float>(y);
     const int* source = holder.mirrored_row.ptr<int>(y);
     const double* strength = holder.strength.ptr<double>(y);
-    for (int x = 0; x < b.shade.cols; ++x) {
+    for (int x = columns_of_fly.x; x < columns_of_fly.br().x; ++x) {
       if (source[x] < 0 || b.surface.at<std::int16_t>(source[x], x) < 0) continue;
       row[x] = static_cast<float>(strength[x] * b.shade.at<float>(source[x], x));
       first = std::min(first, x), last = std::max(last, x);

@@ -14,8 +14,8 @@ namespace df3d::synth {
 // Returns the holder as the camera sees it.
 HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& shade, cv::Mat& depth);
 
-// Adds the fly, as drawn in b.shade where b.surface holds a part of it, mirrored in the holder.
-// Returns the box it drew in (empty when none).
-cv::Rect ReflectFly(const HolderView& holder, RenderBuffers& b);
+// Adds the fly, as drawn in b.shade where b.surface holds a part of it (all inside the box
+// `fly`), mirrored in the holder. Returns the box it drew in (empty when none).
+cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers& b);
 
 }  // namespace df3d::synth

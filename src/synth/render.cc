@@ -582,7 +582,7 @@ View CameraRenderer::Render(const FlyGeometry& fly, std::uint64_t seed, RenderBu
   b.background_of.reset();  // until this render is done: one that throws leaves them unknown
   b.dirty = cv::Rect();
   cv::Rect changed = DrawFly(camera_, fly, up_, still_, b);
-  changed |= ReflectFly(holder_, b);  // after the fly, which it mirrors
+  changed |= ReflectFly(holder_, changed, b);  // after the fly, which it mirrors
   // Blurred as the lens images it where the fly changed the background, and as far around as
   // that blur reaches; elsewhere the background's blur holds.
   if (!changed.empty()) {
