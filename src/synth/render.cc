@@ -438,8 +438,10 @@ cv::Rect DrawBristle(const Camera& camera, const Capsule& bristle, cv::Mat& shad
   const Eigen::Vector3d base = hair.shape.a(), axis = hair.shape.b() - base;
   const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
   const cv::Rect box = CapsuleFootprint(camera, hair);
+  const double nearest_z = hair.shape.NearestZ();
   ForEachPixel(
       CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius, wide.radius), box, [&](int x, int y) {
+        if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there
         const Eigen::Vector3d unit_d = Unit(ray(x, y));
         const double t = hair.shape.Intersect(unit_d, nullptr);
         if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
