@@ -193,8 +193,9 @@ cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers
   const cv::Rect columns_of_fly = fly & cv::Rect(0, 0, b.shade.cols, b.shade.rows);
   if (lowest <= 0 || holder.reflectance <= 0.0 || columns_of_fly.empty()) return {};
   b.reflection.create(lowest, b.shade.cols, CV_32FC1);
-  // Zero over the fly's columns and as far beyond as the blur below writes and reads.
-  const int reach = 3 * kGlossPx;
+  // Zero over the fly's columns and as far beyond as the blur below writes (the mirrored
+  // columns and kGlossPx around them) and reads (half its box further).
+  const int reach = kGlossPx + kGlossPx / 2 + 1;
   const int clear_first = std::max(0, columns_of_fly.x - reach);
   b.reflection.colRange(clear_first, std::min(b.shade.cols, columns_of_fly.br().x + reach)).setTo(0.0f);
   int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in

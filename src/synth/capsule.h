@@ -22,9 +22,10 @@ class RayCapsule {
   const Eigen::Vector3d& b() const { return b_; }
   double radius_a() const { return radius_a_; }
   double radius_b() const { return radius_b_; }
-  // The least depth (z) of its points, less a margin of rounding: a ray whose pixel holds a
-  // surface at this depth or nearer cannot meet it in front of that surface.
-  double NearestZ() const { return std::min(a_.z() - radius_a_, b_.z() - radius_b_) - 1e-9; }
+  // The least depth (z) of its points, less a margin for Intersect's rounding (1e-6 of the
+  // calibration's units, mm, far below what an image shows): a ray whose pixel holds a surface
+  // at this depth or nearer cannot meet it in front of that surface.
+  double NearestZ() const { return std::min(a_.z() - radius_a_, b_.z() - radius_b_) - 1e-6; }
 
  private:
   Eigen::Vector3d a_, b_;

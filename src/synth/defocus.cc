@@ -65,11 +65,14 @@ void BlendLevels(const float* s, const float* const* levels, int n, float step, 
   }
 }
 
-// o[x] for x < n: the defocus (signed, px) of depth d[x], 0 where nothing is there (+inf). In
-// SIMD lanes, the same arithmetic as the tail's.
+// Depths beyond this are +inf: nothing is there.
+constexpr float kNothing = std::numeric_limits<float>::max();
+
+// o[x] for x < n: the defocus (signed, px) of depth d[x], 0 where nothing is there. In SIMD
+// lanes, the same arithmetic as the tail's (the same results for any depth but NaN, which the
+// renderer never writes), here and in SpreadDefocus and Range.
 void OwnDefocus(const float* d, int n, float scale, float offset, float limit, float* o) {
   using namespace cv;
-  constexpr float kNothing = std::numeric_limits<float>::max();  // depths beyond: +inf
   int x = 0;
 #if CV_SIMD
   const v_float32 scales = vx_setall_f32(scale), offsets = vx_setall_f32(offset), low = vx_setall_f32(-limit),
@@ -83,17 +86,20 @@ void OwnDefocus(const float* d, int n, float scale, float offset, float limit, f
   for (; x < n; ++x) o[x] = d[x] > kNothing ? 0.0f : std::clamp(d[x] * scale + offset, -limit, limit);
 }
 
-// s[x] for x < n: the larger of |o[x]| and the defocus spread over the pixel from its 2 x 2
-// block, front[(x + odd) / 2], or back[(x + odd) / 2] where nothing is there (d[x] +inf).
+// s[x] for x < n: the largest of |o[x]| and the defocus its 2 x 2 block h = (x + odd) / 2
+// spreads over it, front[h], and, where nothing is there (d[x] +inf), back[h].
 void SpreadDefocus(const float* o, const float* d, const float* front, const float* back, bool odd, int n,
                    float* s) {
   using namespace cv;
-  constexpr float kNothing = std::numeric_limits<float>::max();
   const auto one = [&](int x, int h) {
     s[x] = std::max({std::abs(o[x]), front[h], d[x] > kNothing ? back[h] : 0.0f});
   };
   int x = 0;
-  if (odd && n > 0) one(x++, 0), ++front, ++back;  // then pixels x, x + 1 share block (x - 1) / 2
+  if (odd && n > 0) {
+    // Pixel 0 alone in its block; then pixels x and x + 1 share block (x - 1) / 2 of front + 1.
+    one(0, 0);
+    x = 1, ++front, ++back;
+  }
 #if CV_SIMD
   constexpr int kLanes = v_float32::nlanes;
   const v_float32 nothing = vx_setall_f32(kNothing), zero = vx_setzero_f32();

@@ -40,7 +40,9 @@ inline double ValueNoise(const Eigen::Vector3d& p) {
 }
 
 // v / |v| (v not zero), with one division where Eigen's normalized() takes one per coefficient.
-[[gnu::always_inline]] inline Eigen::Vector3d Unit(const Eigen::Vector3d& v) { return v * (1.0 / std::sqrt(v.squaredNorm())); }
+[[gnu::always_inline]] inline Eigen::Vector3d Unit(const Eigen::Vector3d& v) {
+  return v * (1.0 / std::sqrt(v.squaredNorm()));
+}
 
 // The rays through a camera's pixels, with z = 1 (synthetic cameras have no distortion); the
 // focal lengths inverted once, as a division per pixel is a tenth of the time a pixel takes.

@@ -318,11 +318,6 @@ void DrawBody(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen
       ray_length.at<double>(y, x) = t;
     });
   }
-  // The body, where it is nearest: shaded and textured once per pixel. Its outline is soft:
-  // where the surface turns away from the camera it lets what is behind show through, as the
-  // translucent cuticle and its hair do. Behind it is the background, or the next of the body's
-  // parts along the ray, which is shaded there too (only at these few pixels), so that the head
-  // merges into the thorax and the abdomen's segments into each other.
   // The grey level behind the outline of ellipsoid `front` (met at t) at a pixel whose ray meets
   // `layers` ellipsoids, over the background `background`.
   const auto behind = [&](int front, int x, int y, const Eigen::Vector3d& d, double t, int layers,
@@ -342,6 +337,11 @@ void DrawBody(const Camera& camera, const Eigen::Matrix3d& rotation, const Eigen
     return opacity * ShadeEllipsoid(camera, rotation, up_cam, ellipsoids[next], body.up_local[next], hit) +
            (1.0 - opacity) * background;
   };
+  // The body, where it is nearest: shaded and textured once per pixel. Its outline is soft:
+  // where the surface turns away from the camera it lets what is behind show through, as the
+  // translucent cuticle and its hair do. Behind it is the background, or the next of the body's
+  // parts along the ray, which is shaded there too (only at these few pixels), so that the head
+  // merges into the thorax and the abdomen's segments into each other.
   for (int k = 0; k < count; ++k) {
     const StillEllipsoid* cached = body.cached[k];
     ForEachPixel(body.silhouettes[k], body.boxes[k], [&](int x, int y) {
@@ -456,7 +456,8 @@ cv::Rect DrawBristle(const Camera& camera, const Capsule& bristle, cv::Mat& shad
 // Draws the fly over what is there: the body's ellipsoids (DrawBody), the hair standing out of
 // its outline, the legs over it, then the bristles and the wings. In `b`, `surface` holds each
 // pixel's nearest primitive, ellipsoids then capsules (-1 for none); on entry it is -1 and
-// `layers` 0 everywhere. Returns a box that holds every pixel it drew.
+// `layers` 0 everywhere. Returns a box that holds every pixel it drew (every pixel whose
+// `surface` it set among them: ReflectFly looks for the fly there only).
 cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vector3d& up,
                  const std::vector<StillEllipsoid>& still, RenderBuffers& b) {
   const Eigen::Matrix3d rotation = camera.RotationMatrix();
