@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace df3d::synth {
@@ -82,6 +83,39 @@ TEST(RayCapsule, MeetsTheRayWhereTheDistanceToItVanishesWithItsGradientAsNormal)
   EXPECT_GT(hits, 250);
   EXPECT_GT(misses, 50);
   EXPECT_LE(disagreements, 3) << hits << " hits, " << misses << " misses";
+}
+
+TEST(RayCapsule, NoRayEntersNearerThanItsNearestZ) {
+  // NearestZ lets the renderer skip a pixel where something nearer is already drawn: no hit may
+  // lie nearer, and the bound is tight (a ray at the nearest point comes within its margin).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  double closest = std::numeric_limits<double>::infinity();  // over the rays aimed at the nearest point
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::Vector3d a(0.3 * unit(rng), 0.3 * unit(rng), 5.0 + 0.3 * unit(rng));
+    const Eigen::Vector3d b =
+        a + (0.1 + 0.25 * (unit(rng) + 1.0)) * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).normalized();
+    const double radius = 0.03 + 0.045 * (unit(rng) + 1.0);
+    const RayCapsule capsule(a, b, radius, radius * (0.3 + 0.35 * (unit(rng) + 1.0)));
+    const double nearest = capsule.NearestZ();
+    for (int r = 0; r < 50; ++r) {
+      const Eigen::Vector3d aim = a + 0.5 * (unit(rng) + 1.0) * (b - a) +
+                                  1.2 * radius * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      const Eigen::Vector3d d = aim.normalized();
+      const double t = capsule.Intersect(d, nullptr);
+      if (t > 0.0) {
+        ASSERT_GT(t * d.z(), nearest) << "capsule " << k << ", ray " << r;
+      }
+    }
+    // At the end sphere nearer the camera, its point of least z.
+    const bool at_a = a.z() - capsule.radius_a() < b.z() - capsule.radius_b();
+    const Eigen::Vector3d tip = at_a ? Eigen::Vector3d(a - capsule.radius_a() * Eigen::Vector3d::UnitZ())
+                                     : Eigen::Vector3d(b - capsule.radius_b() * Eigen::Vector3d::UnitZ());
+    const Eigen::Vector3d d = tip.normalized();
+    const double t = capsule.Intersect(d, nullptr);
+    if (t > 0.0) closest = std::min(closest, t * d.z() - nearest);
+  }
+  EXPECT_LT(closest, 1e-3);  // of a unit: the bound is not loose
 }
 
 }  // namespace

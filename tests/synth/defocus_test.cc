@@ -133,6 +133,29 @@ TEST(SynthDefocus, ARegionIsBlurredAsTheWholeImageIsAndNothingOutsideIsWritten) 
   }
 }
 
+TEST(SynthDefocus, RegionsOfAnyParityAndWidthAreBlurredAsTheWholeImageIs) {
+  // Columns are handled in SIMD lanes and by 2 x 2 blocks: odd starts, widths that are not a
+  // multiple of the lanes, a single column.
+  Scene2D scene;
+  scene.Bar(40, 6, 10.0f);
+  scene.Bar(71, 3, 12.5f);
+  scene.Bar(101, 5, 7.5f, 0.8f);
+  const Lens lens = TestLens();
+  const cv::Mat whole = BlurAll(scene, lens);
+  for (const cv::Rect& region : {cv::Rect(51, 20, 87, 70), cv::Rect(37, 11, 3, 5), cv::Rect(72, 40, 1, 9),
+                                 cv::Rect(0, 0, 13, 7), cv::Rect(187, 101, 13, 19)}) {
+    const cv::Mat part = Blur(scene, lens, region);
+    for (int y = 0; y < kHeight; ++y) {
+      for (int x = 0; x < kWidth; ++x) {
+        if (region.contains({x, y}))
+          ASSERT_NEAR(part.at<float>(y, x), whole.at<float>(y, x), 2e-3f) << region << ": " << x << ", " << y;
+        else
+          ASSERT_EQ(part.at<float>(y, x), -1.0f) << region << ": " << x << ", " << y;
+      }
+    }
+  }
+}
+
 TEST(SynthDefocus, BuffersLeftByAnotherImageChangeNothing) {
   // The buffers keep what an earlier call left beyond the part they now use; none of it may
   // leak into the result (OpenCV's filters read beyond a view unless told not to).
