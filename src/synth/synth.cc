@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <chrono>
 #include <ctime>
 #include <functional>
@@ -133,11 +134,12 @@ SynthSummary RunSynth(const SynthOptions& options) {
     std::lock_guard lock(pool_mutex);
     pool.push_back(std::move(buffers));
   };
-  // Renders view (f, c) in `buffers`, records the truth, and hands the image to `use`.
-  const auto render = [&](int f, int c, RenderBuffers& buffers,
+  const auto scene_of = [&](int f) { return MakeScene(fly.Geometry(poses[f]), fly, body); };
+  // Renders view (f, c) of `scene` (frame f's) in `buffers`, records the truth, and hands the
+  // image to `use`.
+  const auto render = [&](int f, int c, const Scene& scene, RenderBuffers& buffers,
                           const std::function<void(const cv::Mat&)>& use) {
     const Camera& camera = truth_cameras.cameras[c];
-    const Scene scene = MakeScene(fly.Geometry(poses[f]), fly, body);
     if (!options.images) {
       // Truth only: the depth at the joints' pixels, nothing drawn (the same visibility).
       std::vector<cv::Point> pixels;
@@ -177,7 +179,8 @@ SynthSummary RunSynth(const SynthOptions& options) {
       if (!writer.isOpened()) ThrowInputError("cannot write video {}", file.string());
       auto buffers = acquire();
       for (int f = 0; f < frames; ++f) {
-        render(f, static_cast<int>(c), *buffers, [&](const cv::Mat& image) { writer.write(image); });
+        render(f, static_cast<int>(c), scene_of(f), *buffers,
+               [&](const cv::Mat& image) { writer.write(image); });
       }
       release(std::move(buffers));
       std::lock_guard lock(count_mutex);
@@ -185,15 +188,31 @@ SynthSummary RunSynth(const SynthOptions& options) {
     });
   } else {
     // In runs of kRun frames of one camera, so that a run's renders, which share their work
-    // images, restore only what the one before changed.
+    // images, restore only what the one before changed. A run's scenes are made once, by the
+    // first of its cameras' tasks (which come one after another), and freed after the last.
     constexpr int kRun = 25;
     const int runs = (frames + kRun - 1) / kRun;
+    struct RunScenes {
+      std::once_flag made;
+      std::vector<Scene> scenes;
+      std::atomic<int> cameras_left;
+    };
+    std::vector<std::unique_ptr<RunScenes>> run_scenes;
+    for (int run = 0; run < runs; ++run) {
+      run_scenes.push_back(std::make_unique<RunScenes>());
+      run_scenes.back()->cameras_left = cameras;
+    }
     const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, options.jpeg_quality};
     ParallelFor(static_cast<std::size_t>(runs) * cameras, options.threads, [&](std::size_t k) {
-      const int c = static_cast<int>(k % cameras), first = static_cast<int>(k / cameras) * kRun;
+      const int c = static_cast<int>(k % cameras), run = static_cast<int>(k / cameras), first = run * kRun;
+      const int end = std::min(frames, first + kRun);
+      RunScenes& shared = *run_scenes[run];
+      std::call_once(shared.made, [&] {
+        for (int f = first; f < end; ++f) shared.scenes.push_back(scene_of(f));
+      });
       auto buffers = acquire();
-      for (int f = first; f < std::min(frames, first + kRun); ++f) {
-        render(f, c, *buffers, [&](const cv::Mat& image) {
+      for (int f = first; f < end; ++f) {
+        render(f, c, shared.scenes[f - first], *buffers, [&](const cv::Mat& image) {
           if (!options.images) return;
           const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
           if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
@@ -202,6 +221,7 @@ SynthSummary RunSynth(const SynthOptions& options) {
         });
       }
       release(std::move(buffers));
+      if (--shared.cameras_left == 0) std::vector<Scene>().swap(shared.scenes);
     });
   }
   progress.Finish();
