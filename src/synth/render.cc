@@ -430,26 +430,24 @@ void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const Limb
 // broken one. Returns the box it may have drawn in.
 cv::Rect DrawBristle(const Camera& camera, const Capsule& bristle, cv::Mat& shade, const cv::Mat& depth) {
   const PixelRays ray(camera);
-  const double pixels = camera.intrinsics[0] / camera.WorldToCamera(bristle.a).z();  // per unit
-  Capsule wide = bristle;
-  wide.radius = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
-  wide.taper = 1.0;
-  const CamCapsule hair = InCamera(camera, wide);
-  const Eigen::Vector3d base = hair.shape.a(), axis = hair.shape.b() - base;
+  const Eigen::Vector3d base = camera.WorldToCamera(bristle.a), tip = camera.WorldToCamera(bristle.b);
+  const double pixels = camera.intrinsics[0] / base.z();  // per unit
+  const double wide = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
+  const CamCapsule hair{RayCapsule(base, tip, wide, wide), bristle.albedo, bristle.opacity, bristle.limb};
+  const Eigen::Vector3d axis = tip - base;
   const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
   const cv::Rect box = CapsuleFootprint(camera, hair);
   const double nearest_z = hair.shape.NearestZ();
-  ForEachPixel(
-      CapsuleSilhouette(camera, base, hair.shape.b(), wide.radius, wide.radius), box, [&](int x, int y) {
-        if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there
-        const Eigen::Vector3d unit_d = Unit(ray(x, y));
-        const double t = hair.shape.Intersect(unit_d, nullptr);
-        if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
-        const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
-        const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide.radius;
-        float& s = shade.at<float>(y, x);
-        s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
-      });
+  ForEachPixel(CapsuleSilhouette(camera, base, tip, wide, wide), box, [&](int x, int y) {
+    if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there
+    const Eigen::Vector3d unit_d = Unit(ray(x, y));
+    const double t = hair.shape.Intersect(unit_d, nullptr);
+    if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
+    const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
+    const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide;
+    float& s = shade.at<float>(y, x);
+    s = static_cast<float>((1.0 - opacity) * s + opacity * bristle.albedo);
+  });
   return box;
 }
 
