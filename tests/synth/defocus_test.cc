@@ -140,6 +140,9 @@ TEST(SynthDefocus, RegionsOfAnyParityAndWidthAreBlurredAsTheWholeImageIs) {
   scene.Bar(40, 6, 10.0f);
   scene.Bar(71, 3, 12.5f);
   scene.Bar(101, 5, 7.5f, 0.8f);
+  // Empty but not black: a pixel's blur, wrong by a block, would show against the structure.
+  for (int y = 0; y < kHeight; ++y)
+    scene.shade.row(y).setTo(y % 7 < 3 ? 0.5f : 0.1f, scene.depth.row(y) == kEmpty);
   const Lens lens = TestLens();
   const cv::Mat whole = BlurAll(scene, lens);
   for (const cv::Rect& region : {cv::Rect(51, 20, 87, 70), cv::Rect(37, 11, 3, 5), cv::Rect(72, 40, 1, 9),
