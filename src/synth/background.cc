@@ -187,15 +187,16 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
 // sample the holder above the fly glows nearly as bright as the fly in the side cameras, where
 // the holder is otherwise dark.
 cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers& b) {
-  constexpr int kGlossPx = 13;  // the blur of the reflection: twice a box this wide (sigma 5.3 px)
+  constexpr int kGlossPx = 13;       // the blur of the reflection: twice a box this wide (sigma 5.3 px)
+  constexpr int kMargin = kGlossPx;  // how far beyond the mirrored columns the blur spreads them
   const std::vector<double>& edge = holder.edge;
   const int lowest = holder.mirrored_row.rows;
   const cv::Rect columns_of_fly = fly & cv::Rect(0, 0, b.shade.cols, b.shade.rows);
   if (lowest <= 0 || holder.reflectance <= 0.0 || columns_of_fly.empty()) return {};
   b.reflection.create(lowest, b.shade.cols, CV_32FC1);
-  // Zero over the fly's columns and as far beyond as the blur below writes (the mirrored
-  // columns and kGlossPx around them) and reads (half its box further).
-  const int reach = kGlossPx + kGlossPx / 2 + 1;
+  // Zero over the fly's columns and as far beyond as the blur below writes (kMargin) and reads
+  // (half its box further).
+  const int reach = kMargin + kGlossPx / 2 + 1;
   const int clear_first = std::max(0, columns_of_fly.x - reach);
   b.reflection.colRange(clear_first, std::min(b.shade.cols, columns_of_fly.br().x + reach)).setTo(0.0f);
   int first = b.shade.cols, last = -1;  // the columns the fly is mirrored in
@@ -211,8 +212,7 @@ cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers
   }
   if (last < 0) return {};
   // Blurred and added over those columns only, and as far as the blur spreads them.
-  const int margin = kGlossPx;
-  first = std::max(0, first - margin), last = std::min(b.shade.cols - 1, last + margin);
+  first = std::max(0, first - kMargin), last = std::min(b.shade.cols - 1, last + kMargin);
   cv::Mat columns = b.reflection.colRange(first, last + 1);
   for (int pass = 0; pass < 2; ++pass) cv::blur(columns, columns, cv::Size(kGlossPx, kGlossPx));
   for (int y = 0; y < lowest; ++y) {

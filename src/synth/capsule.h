@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include "raster.h"
+
 namespace df3d::synth {
 
 class RayCapsule {
@@ -113,8 +115,7 @@ inline RayCapsule::RayCapsule(const Eigen::Vector3d& a, const Eigen::Vector3d& b
     // cone there.
     const Eigen::Vector3d p = best * d - a_;
     const double y = origin_y_ + best * du, q = std::sqrt(std::max(0.0, p.squaredNorm() - y * y));
-    const Eigen::Vector3d outward = p - (y - q * tangent_) * u_;
-    *normal = outward * (1.0 / std::sqrt(outward.squaredNorm()));  // (one division, not three)
+    *normal = Unit(p - (y - q * tangent_) * u_);
   }
   return best;
 }

@@ -58,7 +58,7 @@ TEST(RayCapsule, MeetsTheRayWhereTheDistanceToItVanishesWithItsGradientAsNormal)
     const Eigen::Vector3d aim = a + 0.5 * (unit(rng) + 1.0) * (b - a) +
                                 1.3 * radius * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
     const Eigen::Vector3d d = aim.normalized();
-    Eigen::Vector3d normal;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // (set by a hit)
     const double t = capsule.Intersect(d, &normal), reference = Trace(capsule, d);
     if ((t < 0.0) != (reference < 0.0)) {
       ++disagreements;  // only a ray that grazes the surface may be one of these
