@@ -19,11 +19,12 @@ namespace {
 
 constexpr float kBackground = 0.0f;  // the recordings' background is black
 // How far a body surface must face the camera to hide what is behind it (|cos| of the angle
-// between its normal and the ray); nearer its outline it is translucent.
-constexpr double kSoftOutline = 0.35;
-// The compound eye, which bulges from the head's side, fades into the head behind it over most
-// of its face: the recordings show no outline of it.
-constexpr double kEyeOutline = 0.8;
+// between its normal and the ray); nearer its outline it is translucent. So wide a band that the
+// outline rises as the sample's does: a sharp foot, then a ramp over 5-6 px (grey 30 to 100).
+constexpr double kSoftOutline = 0.6;
+// The compound eye, which bulges from the head's side, fades into the head behind it over all
+// its face but the middle: the recordings show no outline of it.
+constexpr double kEyeOutline = 1.2;
 // A leg's opacity at its outline, relative to its core.
 constexpr double kLegRimOpacity = 0.3;
 // The fine hair that stands out of a body part's outline: as far as `reach` beyond its surface (a
@@ -35,7 +36,7 @@ struct Fringe {
 // The thorax and head bristle with hair; the abdomen's outline is a soft, fine fuzz (the
 // recordings show no spikes along it).
 Fringe FringeOf(Part part) {
-  return part == Part::kAbdomen ? Fringe{0.05, 110.0, 0.8} : Fringe{0.12, 45.0, 2.0};
+  return part == Part::kAbdomen ? Fringe{0.05, 110.0, 0.4} : Fringe{0.12, 45.0, 1.0};
 }
 // The least width a bristle is drawn with, px.
 constexpr double kBristleWidth = 1.5;
@@ -73,10 +74,11 @@ struct CamCapsule {
 
 double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view,
              const Eigen::Vector3d& up) {
-  // Diffuse infrared light from the cameras' side and from above, and a translucent glow.
+  // Diffuse infrared light from the cameras' side and from above (the notum and the top of the
+  // abdomen are the brightest parts, as in the sample), and a translucent glow.
   const double facing = std::abs(normal.dot(view));
   const double top = std::max(0.0, normal.dot(up));
-  return albedo * (0.50 + 0.35 * facing + 0.15 * top);
+  return albedo * (0.50 + 0.35 * facing + 0.35 * top);
 }
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
@@ -173,7 +175,7 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
   // show the eyes smooth).
   double hair = ce.part == Part::kEye ? 0.95 + 0.10 * ValueNoise(world * (1.0 / 0.012))
-                                      : 0.92 + 0.16 * ValueNoise(world * (1.0 / 0.02));
+                                      : 0.93 + 0.14 * ValueNoise(world * (1.0 / 0.026));
   if (ce.part == Part::kThorax) {
     // The thorax's bristles seen end-on: short dark marks where a fine noise peaks.
     const double bristle =

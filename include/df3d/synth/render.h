@@ -17,14 +17,16 @@
 namespace df3d::synth {
 
 struct RenderOptions {
-  // Gaussian blur of the optics, pixels (0: none).
-  double blur_sigma_px = 1.5;
+  // Gaussian blur of the optics, pixels (0: none). The sample's outlines rise from black within
+  // 2 px where they are in focus.
+  double blur_sigma_px = 1.0;
   // The sensor's noise, added as it reads the image out.
   SensorNoise noise;
   // Depth of field: the Gaussian blur added per unit of depth (the calibration's units) in front
   // of or behind the plane a camera is focused on, px (0: all in focus). Each camera is focused
-  // where its ray through the thorax's centre meets the fly as the scene holds it.
-  double defocus_px_per_unit = 3.0;
+  // where its ray through the thorax's centre meets the fly as the scene holds it. (At 3.0 the
+  // upper outline, 0.6 units behind that plane, took 2 px more blur than the sample's shows.)
+  double defocus_px_per_unit = 1.8;
   // The most defocus, px.
   double max_defocus_px = 6.0;
 };
