@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "df3d/io/config_files.h"
 #include "df3d/synth/behaviour.h"
@@ -319,6 +320,41 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
     const cv::Mat other = CameraRenderer(camera, moved, options).Render(frame, 9, &m).image;
     EXPECT_EQ(cv::norm(other, each, cv::NORM_INF), 0.0) << "camera " << c << ": another thorax";
   }
+}
+
+TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
+  // The sample's side cameras see the fly's upper outline as a translucent body under sharp
+  // optics: black right up to the edge, then a steep rise and a ramp of a few pixels (its median
+  // profile in camera 1: 2 2 4 12 30 44 59 70 84 ...). Down every fifth column over the body,
+  // from the black below the holder to the first pixel above grey 25 (no sensor noise, which
+  // adds to the steps): three pixels before it the grey is still near black (no halo of blur;
+  // 5 here), and the steepest step is at least 14 levels a pixel (15). With the optics and
+  // depth of field of 2528186, 1.5 px and 3 px a unit, this scene gives 10 and 12.
+  const Rig& rig = Fly().rig;
+  const Camera camera = TrueCameras(rig, 3).cameras[1];
+  const FlyModel fly(3);
+  const Scene scene = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
+  RenderBuffers buffers;
+  const RenderOptions options{.noise = {.max_noise = 0.0}};
+  const cv::Mat image = CameraRenderer(camera, scene, options).Render(scene.fly, 0, &buffers).image;
+  const auto grey = [&](int x, int y) { return static_cast<int>(image.at<unsigned char>(y, x)); };
+  std::vector<double> before, steepest;
+  for (int x = 150; x < image.cols - 210; x += 5) {
+    int y = HolderEdgeRow(image, x);
+    while (y < image.rows && grey(x, y) < 25) ++y;
+    if (y < 6 || y + 15 >= image.rows || grey(x, y + 14) < 90) continue;  // not into the body
+    before.push_back(grey(x, y - 3));
+    int step = 0;
+    for (int k = y - 6; k < y + 14; ++k) step = std::max(step, grey(x, k + 1) - grey(x, k));
+    steepest.push_back(step);
+  }
+  ASSERT_GE(before.size(), 20u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  EXPECT_LT(median(before), 7.5);
+  EXPECT_GE(median(steepest), 14.0);
 }
 
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
