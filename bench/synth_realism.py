@@ -17,8 +17,9 @@ sample's). Two tables:
   pixels with a gradient in each range add to the mean), and the grey of the bright pixels
   there (above 100 of 255: the fly, the ball's crest): 90th and 99th percentile per camera;
   and the outline's sharpness in the side and rear cameras: down each fifth column, from the
-  first black pixel below the holder into the fly (a rise to above 90 of 255 within 15 px), the
-  steepest step per pixel, the rise and its 10-90 % width, medians over the columns.
+  first black pixel below the holder into the fly (a rise to above 90 of 255 within 15 px, at
+  row 280 or above: lower down the columns meet the legs and the ball's crest), the steepest
+  step per pixel, the rise and its 10-90 % width, medians over the columns.
 """
 import collections
 import pathlib
@@ -55,6 +56,9 @@ def appearance(image):
 
 FLY_ROWS = slice(100, 380)
 STEPS = [(0.0, 0.01), (0.01, 0.02), (0.02, 0.04), (0.04, 0.08), (0.08, np.inf)]
+# The body's upper outline lies above this row in the side and rear cameras (sample and rig);
+# below it a column down from the holder meets a leg or the ball's crest instead.
+BODY_OUTLINE_LOWEST_ROW = 280
 
 
 def frame(images, camera, index):
@@ -117,7 +121,7 @@ def outline_profile(image):
             y += 1
         while y < 460 and column[y] < 25:  # the black between it and the fly
             y += 1
-        if y >= 460 or y + 15 >= image.shape[0]:
+        if y > BODY_OUTLINE_LOWEST_ROW or y + 15 >= image.shape[0]:
             continue
         profile = column[y - 6:y + 15]
         low, high = profile[0], profile[-1]

@@ -141,11 +141,14 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   };
 
   // The ball: foam, a sphere whose radius the foam's grain roughens by up to kGrain, which
-  // makes its outline ragged; speckled, with sparse bright flecks and dark pits. (Its grain is a
+  // makes its outline ragged, and whose loose grain at the outline fades into the black over
+  // kFoamEdge (the sample's side views show no sharper edge than that); speckled, with sparse
+  // bright flecks and dark pits. (Its grain is a
   // function of the surface point under the ray's closest approach, in world coordinates, so
   // that the cameras see the same ball.)
   {
-    constexpr double kGrain = 0.04;  // units of the calibration
+    constexpr double kGrain = 0.04;     // units of the calibration
+    constexpr double kFoamEdge = 0.05;  // units of the calibration, inwards from the outline
     const Eigen::Vector3d centre = to_camera(scene.ball_centre);
     const double r = scene.ball_radius;
     const cv::Rect box = Footprint(camera, centre, r + kGrain) & cv::Rect(0, 0, width, height);
@@ -173,7 +176,8 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
         const double pit = ValueNoise(world / 0.02 + Eigen::Vector3d(0.0, 31.0, 0.0));
         if (pit < 0.12) value *= 0.6 + 0.4 * pit / 0.12;
         const double light = 0.45 + 0.55 * std::max(0.0, n.dot(-d.normalized()));
-        write(x, y, p.z(), 0.80 * light * value);
+        const double fade = std::min(1.0, (radius - miss) * (1.0 / kFoamEdge));
+        write(x, y, p.z(), 0.80 * light * value * fade);
       }
     }
   }

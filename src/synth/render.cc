@@ -19,9 +19,9 @@ namespace {
 
 constexpr float kBackground = 0.0f;  // the recordings' background is black
 // How far a body surface must face the camera to hide what is behind it (|cos| of the angle
-// between its normal and the ray); nearer its outline it is translucent. So wide a band that the
-// outline rises as the sample's does: a sharp foot, then a ramp over 5-6 px (grey 30 to 100).
-constexpr double kSoftOutline = 0.6;
+// between its normal and the ray); nearer its outline it is translucent: with the optics' blur,
+// the outline then ramps up over 5-6 px as the sample's does (grey 30 to 100).
+constexpr double kSoftOutline = 0.35;
 // The compound eye, which bulges from the head's side, fades into the head behind it over all
 // its face but the middle: the recordings show no outline of it.
 constexpr double kEyeOutline = 1.2;

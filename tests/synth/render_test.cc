@@ -325,24 +325,28 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
 TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   // The sample's side cameras see the fly's upper outline as a translucent body under sharp
   // optics: black right up to the edge, then a steep rise and a ramp of a few pixels (its median
-  // profile in camera 1: 2 2 4 12 30 44 59 70 84 ...). Down every fifth column over the body,
-  // from the black below the holder to the first pixel above grey 25 (no sensor noise, which
-  // adds to the steps): three pixels before it the grey is still near black (no halo of blur;
-  // 5 here), and the steepest step is at least 14 levels a pixel (15). With the optics and
-  // depth of field of 2528186, 1.5 px and 3 px a unit, this scene gives 10 and 12.
+  // profile in camera 1: 3 3 1 3 13 14 28 39 47 63 ...). Down every fifth column over the fly
+  // (not the ball's crest), from the black below the holder to the first pixel above grey 25,
+  // without sensor noise (which adds to the steps): three pixels before it the grey is still
+  // near black (no halo of blur; 6 here), and the steepest step is at least 15 levels a pixel
+  // (16). With the optics and depth of field of 2528186, 1.5 px and 3 px a unit, this scene
+  // gives 11 and 14.
   const Rig& rig = Fly().rig;
   const Camera camera = TrueCameras(rig, 3).cameras[1];
   const FlyModel fly(3);
   const Scene scene = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
   RenderBuffers buffers;
   const RenderOptions options{.noise = {.max_noise = 0.0}};
-  const cv::Mat image = CameraRenderer(camera, scene, options).Render(scene.fly, 0, &buffers).image;
+  const CameraRenderer renderer(camera, scene, options);
+  const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image.clone();
+  const cv::Mat without = renderer.Render(FlyGeometry{}, 0, &buffers).image;  // holder and ball
   const auto grey = [&](int x, int y) { return static_cast<int>(image.at<unsigned char>(y, x)); };
   std::vector<double> before, steepest;
   for (int x = 150; x < image.cols - 210; x += 5) {
     int y = HolderEdgeRow(image, x);
     while (y < image.rows && grey(x, y) < 25) ++y;
     if (y < 6 || y + 15 >= image.rows || grey(x, y + 14) < 90) continue;  // not into the body
+    if (without.at<unsigned char>(y + 2, x) >= 25) continue;              // the ball's crest
     before.push_back(grey(x, y - 3));
     int step = 0;
     for (int k = y - 6; k < y + 14; ++k) step = std::max(step, grey(x, k + 1) - grey(x, k));
@@ -353,8 +357,8 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
-  EXPECT_LT(median(before), 7.5);
-  EXPECT_GE(median(steepest), 14.0);
+  EXPECT_LT(median(before), 8.5);
+  EXPECT_GE(median(steepest), 15.0);
 }
 
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
