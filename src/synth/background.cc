@@ -143,9 +143,8 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   // The ball: foam, a sphere whose radius the foam's grain roughens by up to kGrain, which
   // makes its outline ragged, and whose loose grain at the outline fades into the black over
   // kFoamEdge (the sample's side views show no sharper edge than that); speckled, with sparse
-  // bright flecks and dark pits. (Its grain is a
-  // function of the surface point under the ray's closest approach, in world coordinates, so
-  // that the cameras see the same ball.)
+  // bright flecks and dark pits. (Its grain is a function of the surface point under the ray's
+  // closest approach, in world coordinates, so that the cameras see the same ball.)
   {
     constexpr double kGrain = 0.04;     // units of the calibration
     constexpr double kFoamEdge = 0.05;  // units of the calibration, inwards from the outline
