@@ -322,15 +322,41 @@ TEST(SynthRender, TheThoraxShadedOnceRendersAsShadedPerFrame) {
   }
 }
 
+TEST(SynthBall, ItsOutlineFadesIntoTheBlack) {
+  // The foam's loose grain at the ball's outline: seen from the side, without blur or noise,
+  // the ball's crest rises from black over a few pixels, not in one step (the sample's side
+  // views show no edge sharper than its optics make). Down every fifth column from the black
+  // under the holder to the crest: the steepest step is under half the grey 12 px inside the
+  // ball (0.21 here; 0.89 with the edge cut hard).
+  const Rig& rig = Fly().rig;
+  const Camera camera = TrueCameras(rig, 3).cameras[1];
+  const FlyModel fly(3);
+  const Scene scene = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
+  RenderBuffers buffers;
+  const cv::Mat image = CameraRenderer(camera, scene, kSharp).Render(scene.fly, 0, &buffers).image;
+  std::vector<double> share;
+  for (int x = 100; x < image.cols - 100; x += 5) {
+    int y = HolderEdgeRow(image, x);
+    while (y < image.rows && image.at<unsigned char>(y, x) == 0) ++y;
+    if (y + 12 >= image.rows) continue;
+    int step = 0;
+    for (int k = y - 1; k < y + 12; ++k)
+      step = std::max(step, image.at<unsigned char>(k + 1, x) - image.at<unsigned char>(k, x));
+    share.push_back(static_cast<double>(step) / image.at<unsigned char>(y + 12, x));
+  }
+  ASSERT_GE(share.size(), 50u);
+  std::nth_element(share.begin(), share.begin() + share.size() / 2, share.end());
+  EXPECT_LT(share[share.size() / 2], 0.5);
+}
+
 TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   // The sample's side cameras see the fly's upper outline as a translucent body under sharp
   // optics: black right up to the edge, then a steep rise and a ramp of a few pixels (its median
   // profile in camera 1: 3 3 1 3 13 14 28 39 47 63 ...). Down every fifth column over the fly
-  // (not the ball's crest), from the black below the holder to the first pixel above grey 25,
-  // without sensor noise (which adds to the steps): three pixels before it the grey is still
-  // near black (no halo of blur; 6 here), and the steepest step is at least 15 levels a pixel
-  // (16). With the optics and depth of field of 2528186, 1.5 px and 3 px a unit, this scene
-  // gives 11 and 14.
+  // (its body or a leg, not the ball's crest), from the black below the holder to the first pixel above grey
+  // 25, without sensor noise (which adds to the steps): three pixels before it the grey is still near black
+  // (no halo of blur; 6 here), and the steepest step is at least 15 levels a pixel (16). With the optics and
+  // depth of field of 2528186, 1.5 px and 3 px a unit, this scene gives 11 and 14.
   const Rig& rig = Fly().rig;
   const Camera camera = TrueCameras(rig, 3).cameras[1];
   const FlyModel fly(3);
