@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 #include <vector>
 
 #include "raster.h"
@@ -42,6 +43,18 @@ std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
     rows[x] = a.y() + w * (b.y() - a.y());
   }
   return rows;
+}
+
+// The crazed glue film on the plate where the lights mirror in it: a network of fine cracks (the
+// contour lines of a noise at two scales, each a few pixels wide), 1 on a crack, 0 between.
+double Cracks(double x, double y, double salt) {
+  double crack = 0.0;
+  for (const auto& [scale, weight] : {std::pair(16.0, 1.0), std::pair(7.0, 0.6)}) {
+    const double n = ValueNoise(Eigen::Vector3d(x / scale, y / (0.6 * scale), salt + scale));
+    const double ridge = 1.0 - std::abs(2.0 * n - 1.0);
+    crack = std::max(crack, weight * std::clamp((ridge - 0.84) / 0.10, 0.0, 1.0));
+  }
+  return crack;
 }
 
 // The holder of that edge and reflectance, with where and how much it mirrors the fly (each
@@ -85,23 +98,30 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   const double obliquity = std::abs(towards_camera.dot(forward));  // 0 from the side, 1 from the front
   const double shine = std::min(1.0, obliquity / 0.4) * (1.0 - 0.35 * std::pow(obliquity, 4));
   const double sheen = 0.42 * shine;
+  // To the side cameras the plate is nearly black but for the fly's reflection and a few
+  // lights, dimmer than to the others and not saturating (the sample's cameras 1 and 5).
+  const double dark = 0.45 + 0.55 * shine, lit = std::max(shine, 0.55);
   // Seen from the front, the lights are mirrored at a grazing angle, all along the edge: a thin
-  // bright line there instead of the wedges above it (the sample's front camera).
+  // bright line there instead of the bands above it (the sample's front camera).
   const double frontal = std::pow(obliquity, 8);
   std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
-  // The rig's lights mirrored in the glossy plate: one to three long bright wedges along the
-  // edge, each tapering to its ends and streaked along its length, saturating at its core, as in
-  // the sample's oblique views; where they lie is the camera's (the lights do not move).
+  // The rig's lights mirrored in the glossy plate: one to three long bright bands along the
+  // edge, tilted to it, each tapering to its ends, flat and saturating at its core with a crisp
+  // rim, and broken up by the cracks of the glue film it lies on, which shows as a mottled strip
+  // on either side of it, as in the sample's oblique views; where they lie is the camera's (the
+  // lights do not move).
   struct Highlight {
     double centre, half_length;  // columns
     double height, thickness;    // rows above the edge; half-thickness at the middle
+    double slope;                // rows it climbs per column
     double peak;
   };
   std::vector<Highlight> highlights;
   cv::RNG lights(0x5eed + 7919 * static_cast<std::uint64_t>(camera.id));
   for (int count = 1 + lights.uniform(0, 3), k = 0; k < count; ++k) {
     highlights.push_back({lights.uniform(0.0, static_cast<double>(width)), lights.uniform(80.0, 300.0),
-                          lights.uniform(8.0, 60.0), lights.uniform(4.0, 28.0), lights.uniform(0.5, 1.3)});
+                          lights.uniform(8.0, 60.0), lights.uniform(4.0, 28.0), lights.uniform(-0.25, 0.25),
+                          lights.uniform(0.5, 1.3)});
   }
   const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
   for (int y = 0; y < std::min(height, lowest); ++y) {
@@ -112,22 +132,35 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
       const double patches = std::pow(ValueNoise(Eigen::Vector3d(x / 60.0, 0.5, camera.id)), 2.0);
       const double rim = std::exp(-std::pow((above_edge - 2.0 - frontal) / (1.5 + frontal), 2)) *
                          (0.25 * patches + frontal * (0.6 + 0.3 * patches));
-      double highlight = 0.0;
+      double highlight = 0.0, film = 0.0, level = 0.0;  // level: rows above the band's axis
       for (const Highlight& h : highlights) {
         const double along = (x - h.centre) / h.half_length;
         if (std::abs(along) >= 1.0) continue;
         const double taper = 1.0 - along * along;
-        const double across = (above_edge - h.height) / (h.thickness * taper + 0.5);
-        highlight += h.peak * taper * std::exp(-across * across);
+        const double offset = above_edge - h.height - h.slope * (x - h.centre);
+        const double across = offset / (h.thickness * taper + 0.5);
+        const double across2 = across * across;
+        highlight += h.peak * taper * std::exp(-across2 * std::abs(across));
+        const double f = taper * std::exp(-across2 * (1.0 / 5.0));
+        if (f > film) film = f, level = offset;
       }
-      highlight *= (1.0 - frontal) * shine *
-                   (0.75 + 0.25 * ValueNoise(Eigen::Vector3d(x / 60.0, y / 6.0, 5.0 + camera.id)));
+      double crack = 0.0, fibres = 1.0;
+      if (film > 0.01) {
+        // Cracked in patches, and streaked along the band by its fibres.
+        const double patch = std::clamp(
+            (ValueNoise(Eigen::Vector3d(x / 45.0, y / 25.0, 7.0 + camera.id)) - 0.4) / 0.25, 0.0, 1.0);
+        crack = film * patch * Cracks(x, y, 5.0 + camera.id);
+        fibres = 0.8 + 0.3 * ValueNoise(Eigen::Vector3d(x / 45.0, level / 1.6, 9.0 + camera.id));
+      }
+      film *= (1.0 - frontal) * lit;
+      highlight *= (1.0 - frontal) * lit * (1.0 - 0.6 * crack) * fibres;
       // Faint long reflections on the holder's underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
       row[x] = static_cast<float>(
-          0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5)) +
+          dark * (0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5))) +
           sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) + rim +
+          film * 0.2 * (ValueNoise(Eigen::Vector3d(x / 8.0, y / 3.5, 13.0 + camera.id)) - 0.6 * crack) +
           1.1 * highlight + 0.15 * streak);
     }
   }

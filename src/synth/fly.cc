@@ -299,10 +299,11 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const Ellipsoid head_shape{on_head({0.18, 0.0, 0.02}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
                              0.60};
   g.ellipsoids.push_back(head_shape);
-  // The proboscis, folded under the head: a blunt lobe below its front, pointing down and forward
-  // (the sample's side views show it below the eyes, the front view below the face).
-  g.ellipsoids.push_back({on_head({0.30, 0.0, -0.34}),
-                          head * Rotation(Eigen::Vector3d::UnitY(), 35.0) * diagonal(0.15, 0.11, 0.10),
+  // The proboscis, folded under the head: a small blunt lobe below its front, pointing down and
+  // forward, most of it tucked in (the sample's side views show a little of it below the eyes,
+  // the front view below the face; no knob as wide as the face).
+  g.ellipsoids.push_back({on_head({0.29, 0.0, -0.31}),
+                          head * Rotation(Eigen::Vector3d::UnitY(), 35.0) * diagonal(0.12, 0.08, 0.075),
                           Part::kHead, 0.58});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(

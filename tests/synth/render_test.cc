@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "df3d/io/config_files.h"
@@ -26,11 +27,17 @@ const RigSetup& Fly() {
 // Without blur, defocus or noise.
 constexpr RenderOptions kSharp{.blur_sigma_px = 0.0, .noise = {.max_noise = 0.0}, .defocus_px_per_unit = 0.0};
 
-// The row where the holder ends at a column: the first from the top that is black.
+// The row where the holder ends at a column: the first from the top that is black (to the
+// oblique and front cameras, where the holder shines).
 int HolderEdgeRow(const cv::Mat& image, int column) {
   for (int y = 0; y < image.rows; ++y)
     if (image.at<unsigned char>(y, column) < 25) return y;
   return image.rows;
+}
+// The same from the holder's geometry (to the side cameras the holder is nearly black): the
+// first row wholly below its edge, past the bright line along it.
+int HolderEdgeRow(const CameraRenderer& renderer, int column) {
+  return static_cast<int>(std::ceil(renderer.Holder().edge.at(column))) + 2;
 }
 
 TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
@@ -243,19 +250,49 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
   const Camera camera = TrueCameras(rig, 1).cameras[1];
   const FlyModel fly(1);
   RenderBuffers buffers;
+  const Scene empty = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
+  const CameraRenderer renderer(camera, empty, RenderOptions{});
   const auto render = [&](const FlyGeometry& body) {
     const Scene scene = MakeScene(body, fly, AnimalFrame(rig));
     return CameraRenderer(camera, scene, RenderOptions{}).Render(scene.fly, 0, &buffers).image.clone();
   };
   const cv::Mat with = render(fly.Geometry(StandingPose())), without = render(FlyGeometry{});
-  const int over =
-      static_cast<int>(camera.Project(MakeScene(FlyGeometry{}, fly, AnimalFrame(rig)).holder_edge).x());
+  const int over = static_cast<int>(camera.Project(empty.holder_edge).x());
   const auto band = [&](const cv::Mat& image, int x0) {  // 20 rows above the edge, 40 columns
-    const int edge = HolderEdgeRow(without, x0 + 20);
+    const int edge = HolderEdgeRow(renderer, x0 + 20) - 2;
     return cv::mean(image(cv::Rect(x0, edge - 25, 40, 20)))[0];
   };
   EXPECT_GT(band(with, over - 20), band(without, over - 20) + 30.0) << "over the fly";
   EXPECT_NEAR(band(with, 10), band(without, 10), 2.0) << "at the image's left edge, far from it";
+}
+
+TEST(SynthHolder, ItsHighlightsAreBrokenUpByCracksAndFibres) {
+  // The sample's oblique cameras see the lights mirrored in the holder as saturated bands broken
+  // up by the dark cracks and streaks of the glue film they lie on, not as smooth glows. The
+  // holder alone (no fly, no sensor noise) in cameras 0, 2, 4 and 6: where a 15 px box blur of the
+  // image is above grey 180, the image departs from that blur by a mean of more than 7.5 levels
+  // (9.8 here; the smooth bands of 01772f1 give 5.1; the sample's top 70 rows, with their noise,
+  // 4.7-26 in these cameras, 7.6 over all four).
+  const Rig& rig = Fly().rig;
+  const CameraGroup cameras = TrueCameras(rig, 1);
+  const Scene scene = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(rig));
+  RenderBuffers buffers;
+  double departure = 0.0;
+  int pixels = 0;
+  for (const int c : {0, 2, 4, 6}) {
+    const CameraRenderer renderer(cameras.cameras[c], scene, RenderOptions{.noise = {.max_noise = 0.0}});
+    cv::Mat image, blurred;
+    renderer.Render(scene.fly, 0, &buffers).image.convertTo(image, CV_32F);
+    cv::blur(image, blurred, cv::Size(15, 15));
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x)
+        if (y + 8 < renderer.Holder().edge[x] && blurred.at<float>(y, x) > 180.0f) {
+          departure += std::abs(image.at<float>(y, x) - blurred.at<float>(y, x));
+          ++pixels;
+        }
+  }
+  ASSERT_GT(pixels, 5000);
+  EXPECT_GT(departure / pixels, 7.5);
 }
 
 TEST(SynthRender, ReusedBuffersRenderAsFreshOnes) {
@@ -333,10 +370,11 @@ TEST(SynthBall, ItsOutlineFadesIntoTheBlack) {
   const FlyModel fly(3);
   const Scene scene = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
   RenderBuffers buffers;
-  const cv::Mat image = CameraRenderer(camera, scene, kSharp).Render(scene.fly, 0, &buffers).image;
+  const CameraRenderer renderer(camera, scene, kSharp);
+  const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image;
   std::vector<double> share;
   for (int x = 100; x < image.cols - 100; x += 5) {
-    int y = HolderEdgeRow(image, x);
+    int y = HolderEdgeRow(renderer, x);
     while (y < image.rows && image.at<unsigned char>(y, x) == 0) ++y;
     if (y + 12 >= image.rows) continue;
     int step = 0;
@@ -350,13 +388,14 @@ TEST(SynthBall, ItsOutlineFadesIntoTheBlack) {
 }
 
 TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
-  // The sample's side cameras see the fly's upper outline as a translucent body under sharp
-  // optics: black right up to the edge, then a steep rise and a ramp of a few pixels (its median
-  // profile in camera 1: 3 3 1 3 13 14 28 39 47 63 ...). Down every fifth column over the fly
-  // (its body or a leg, not the ball's crest), from the black below the holder to the first pixel above grey
-  // 25, without sensor noise (which adds to the steps): three pixels before it the grey is still near black
-  // (no halo of blur; 6 here), and the steepest step is at least 15 levels a pixel (16). With the optics and
-  // depth of field of 2528186, 1.5 px and 3 px a unit, this scene gives 11 and 14.
+  // The sample's side cameras see the fly's upper outline as a translucent body under sharp optics:
+  // black right up to the edge, then a steep rise and a ramp of a few pixels (its median profile in
+  // camera 1: 3 3 1 3 13 14 28 39 47 63 ...). Down every fifth column over the fly (its body or a
+  // leg, not the ball's crest, nor where it touches the holder), from the black below the holder to
+  // the first pixel above grey 25, without sensor noise (which adds to the steps): three pixels
+  // before it the grey is still near black (no halo of blur; 6 here), and the steepest step is at
+  // least 15 levels a pixel (16). With the optics and depth of field of 2528186, 1.5 px and 3 px a
+  // unit, this scene gives 11 and 14.
   const Rig& rig = Fly().rig;
   const Camera camera = TrueCameras(rig, 3).cameras[1];
   const FlyModel fly(3);
@@ -369,10 +408,12 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   const auto grey = [&](int x, int y) { return static_cast<int>(image.at<unsigned char>(y, x)); };
   std::vector<double> before, steepest;
   for (int x = 150; x < image.cols - 210; x += 5) {
-    int y = HolderEdgeRow(image, x);
+    const int below_holder = HolderEdgeRow(renderer, x);
+    int y = below_holder;
     while (y < image.rows && grey(x, y) < 25) ++y;
-    if (y < 6 || y + 15 >= image.rows || grey(x, y + 14) < 90) continue;  // not into the body
-    if (without.at<unsigned char>(y + 2, x) >= 25) continue;              // the ball's crest
+    if (y < below_holder + 3) continue;  // no black between: the body touches the holder
+    if (y + 15 >= image.rows || grey(x, y + 14) < 90) continue;  // not into the body
+    if (without.at<unsigned char>(y + 2, x) >= 25) continue;     // the ball's crest
     before.push_back(grey(x, y - 3));
     int step = 0;
     for (int k = y - 6; k < y + 14; ++k) step = std::max(step, grey(x, k + 1) - grey(x, k));

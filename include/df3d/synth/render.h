@@ -82,6 +82,8 @@ class CameraRenderer {
   // Render(fly, ...).depth at the given pixels only (inside the image), without drawing: the
   // visibility test of a recording without images.
   std::vector<float> DepthAt(const FlyGeometry& fly, const std::vector<cv::Point>& pixels) const;
+  // The holder as this camera sees it (where its edge is, in each column).
+  const HolderView& Holder() const { return holder_; }
 
  private:
   Camera camera_;
