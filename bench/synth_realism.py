@@ -19,7 +19,11 @@ sample's). Two tables:
   and the outline's sharpness in the side and rear cameras: down each fifth column, from the
   first black pixel below the holder into the fly (a rise to above 90 of 255 within 15 px, at
   row 280 or above: lower down the columns meet the legs and the ball's crest), the steepest
-  step per pixel, the rise and its 10-90 % width, medians over the columns.
+  step per pixel, the rise and its 10-90 % width, medians over the columns;
+- the body from back to belly: in the side and rear cameras, frames 0-7, down each fourth
+  column over the fly's middle, the run of pixels above grey 40 that starts below the holder
+  (row 95 or lower) and is 60-200 px long (the body, not a leg), resampled to 14 steps from
+  its upper outline to its lower; the median of each step over the columns.
 """
 import collections
 import pathlib
@@ -132,6 +136,55 @@ def outline_profile(image):
     return np.median(np.array(found), axis=0) if found else None
 
 
+# The fly's middle in the side and rear cameras (columns), where the body from back to belly is
+# read; the same in the sample and the rig.
+BODY_COLUMNS = {0: range(200, 460, 4), 1: range(150, 420, 4), 5: range(540, 810, 4), 6: range(500, 760, 4)}
+
+
+def body_run(column):
+    """The longest run above grey 40 below row 60 of a column (255 levels), as (start, end)."""
+    on = column > 40
+    best, y = (0, 0), 60
+    while y < len(column):
+        if not on[y]:
+            y += 1
+            continue
+        end = y
+        while end < len(column) and on[end]:
+            end += 1
+        if end - y > best[1] - best[0]:
+            best = (y, end)
+        y = end
+    return best
+
+
+def back_to_belly(images, camera):
+    """The median profile of the body from its upper outline to its lower (14 steps), or None."""
+    profiles = []
+    for index in range(8):
+        path = frame(images, camera, index)
+        if path is None:
+            continue
+        image = grey(path) * 255.0
+        for x in BODY_COLUMNS[camera]:
+            start, end = body_run(image[:, x])
+            if start < 95 or end > 400 or not 60 <= end - start <= 200:
+                continue
+            run = image[start:end, x]
+            profiles.append(np.interp(np.linspace(0, len(run) - 1, 16), np.arange(len(run)), run)[1:-1])
+    return np.median(np.array(profiles), axis=0) if profiles else None
+
+
+def the_body_from_back_to_belly(sample, synth):
+    print()
+    print("the body from back to belly: upper outline to lower in 14 steps, frames 0-7 (grey of 255)")
+    for camera in BODY_COLUMNS:
+        for name, d in (("real", sample), ("synthetic", synth)):
+            profile = back_to_belly(d / "images", camera)
+            if profile is not None:
+                print(f"    camera {camera} {name:>9}: " + " ".join(f"{v:3.0f}" for v in profile))
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -167,6 +220,7 @@ def main():
     if overlaps:
         print(f"{'all':>6} {'':>15} {'':>15} {'':>17} {np.mean(overlaps):>18.3f}")
     where_the_gradient_is(sample, synth)
+    the_body_from_back_to_belly(sample, synth)
 
 
 if __name__ == "__main__":

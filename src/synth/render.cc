@@ -21,7 +21,7 @@ constexpr float kBackground = 0.0f;  // the recordings' background is black
 // How far a body surface must face the camera to hide what is behind it (|cos| of the angle
 // between its normal and the ray); nearer its outline it is translucent: with the optics' blur,
 // the outline then ramps up over 5-6 px as the sample's does (grey 30 to 100).
-constexpr double kSoftOutline = 0.35;
+constexpr double kSoftOutline = 0.22;
 // The compound eye, which bulges from the head's side, fades into the head behind it over all
 // its face but the middle: the recordings show no outline of it.
 constexpr double kEyeOutline = 1.2;
@@ -74,11 +74,14 @@ struct CamCapsule {
 
 double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d& view,
              const Eigen::Vector3d& up) {
-  // Diffuse infrared light from the cameras' side and from above (the notum and the top of the
-  // abdomen are the brightest parts, as in the sample), and a translucent glow.
+  // Diffuse infrared light from the cameras' side, a little from above, and what the bright ball
+  // reflects up onto the fly's underside: the sample's side and rear views are darkest along the
+  // back and brightest two thirds of the way down (bench/synth_realism.py, "the body from back to
+  // belly"), where light from above made the back the brightest.
   const double facing = std::abs(normal.dot(view));
-  const double top = std::max(0.0, normal.dot(up));
-  return albedo * (0.50 + 0.35 * facing + 0.35 * top);
+  const double up_facing = normal.dot(up);
+  const double top = std::max(0.0, up_facing), bottom = std::max(0.0, -up_facing);
+  return albedo * (0.47 + 0.38 * facing + 0.08 * top + 0.15 * bottom);
 }
 
 CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, const Ellipsoid& e) {
