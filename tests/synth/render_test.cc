@@ -428,6 +428,39 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   EXPECT_GE(median(steepest), 15.0);
 }
 
+TEST(SynthRender, TheBodyIsDarkerAlongItsBackThanTowardsItsBelly) {
+  // Lit a little from above and by the bright ball from below, the body is darkest along its
+  // back and brightest two thirds of the way down, as in the sample's side views (camera 1: 99
+  // of 255 a fifth of the way down, 121 at two thirds; bench/synth_realism.py). Down every fourth
+  // column of a standing fly in camera 1, without sensor noise, the run above grey 40 that starts
+  // below the holder and is the body's (60-200 px): the median grey a fifth of the way down is
+  // at least 8 levels below the median at two thirds (114 and 127 here; with the light from
+  // above of 01772f1, 132 and 123).
+  const Rig& rig = Fly().rig;
+  const Camera camera = TrueCameras(rig, 3).cameras[1];
+  const FlyModel fly(3);
+  const Scene scene = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
+  RenderBuffers buffers;
+  const CameraRenderer renderer(camera, scene, RenderOptions{.noise = {.max_noise = 0.0}});
+  const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image;
+  std::vector<double> back, belly;
+  for (int x = 0; x < image.cols; x += 4) {
+    int y = HolderEdgeRow(renderer, x);
+    while (y < image.rows && image.at<unsigned char>(y, x) <= 40) ++y;
+    int end = y;
+    while (end < image.rows && image.at<unsigned char>(end, x) > 40) ++end;
+    if (end - y < 60 || end - y > 200) continue;
+    back.push_back(image.at<unsigned char>(y + (end - y) / 5, x));
+    belly.push_back(image.at<unsigned char>(y + 2 * (end - y) / 3, x));
+  }
+  ASSERT_GE(back.size(), 30u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  EXPECT_GE(median(belly) - median(back), 8.0);
+}
+
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
   // The thorax alone, seen from the side by the camera that looks most nearly along the body's
   // left-right axis. Along the suture that runs from the wing's base down to between the fore
