@@ -23,7 +23,10 @@ sample's). Two tables:
 - the body from back to belly: in the side and rear cameras, frames 0-7, down each fourth
   column over the fly's middle, the run of pixels above grey 40 that starts below the holder
   (row 95 or lower) and is 60-200 px long (the body, not a leg), resampled to 14 steps from
-  its upper outline to its lower; the median of each step over the columns.
+  its upper outline to its lower; the median of each step over the columns; and the abdomen's
+  dark bands along the back: over the abdomen's columns, the grey a fifth of the way down each
+  run, less its running median over 31 columns, its 10-90 % spread over the median grey
+  (median over the frames).
 """
 import collections
 import pathlib
@@ -158,21 +161,47 @@ def body_run(column):
     return best
 
 
-def back_to_belly(images, camera):
-    """The median profile of the body from its upper outline to its lower (14 steps), or None."""
-    profiles = []
+# The abdomen's columns in the same cameras, where its bands along the back are read.
+ABDOMEN_COLUMNS = {0: range(200, 400, 2), 1: range(150, 330, 2), 5: range(630, 810, 2), 6: range(560, 760, 2)}
+
+
+def body_runs(images, camera, columns):
+    """Per frame 0-7, the image (255 levels) and the body's run (start, end) in each column, or
+    (None, None)."""
     for index in range(8):
         path = frame(images, camera, index)
         if path is None:
             continue
         image = grey(path) * 255.0
-        for x in BODY_COLUMNS[camera]:
+        runs = []
+        for x in columns:
             start, end = body_run(image[:, x])
-            if start < 95 or end > 400 or not 60 <= end - start <= 200:
-                continue
-            run = image[start:end, x]
-            profiles.append(np.interp(np.linspace(0, len(run) - 1, 16), np.arange(len(run)), run)[1:-1])
+            runs.append((start, end) if start >= 95 and end <= 400 and 60 <= end - start <= 200 else (None, None))
+        yield image, runs
+
+
+def back_to_belly(images, camera):
+    """The median profile of the body from its upper outline to its lower (14 steps), or None."""
+    profiles = []
+    for image, runs in body_runs(images, camera, BODY_COLUMNS[camera]):
+        for x, (start, end) in zip(BODY_COLUMNS[camera], runs):
+            if start is not None:
+                values = image[start:end, x]
+                profiles.append(np.interp(np.linspace(0, len(values) - 1, 16), np.arange(len(values)), values)[1:-1])
     return np.median(np.array(profiles), axis=0) if profiles else None
+
+
+def band_contrast(images, camera):
+    """The abdomen's bands along its back: detrended 10-90 % spread over the median grey, or None."""
+    spreads = []
+    for image, runs in body_runs(images, camera, ABDOMEN_COLUMNS[camera]):
+        v = np.array([np.median(image[start + (end - start) // 5 - 2:start + (end - start) // 5 + 3, x])
+                      for x, (start, end) in zip(ABDOMEN_COLUMNS[camera], runs) if start is not None])
+        if len(v) <= 20:
+            continue
+        trend = np.array([np.median(v[max(0, i - 15):i + 16]) for i in range(len(v))])
+        spreads.append((np.percentile(v - trend, 90) - np.percentile(v - trend, 10)) / np.median(v))
+    return float(np.median(spreads)) if spreads else None
 
 
 def the_body_from_back_to_belly(sample, synth):
@@ -183,6 +212,11 @@ def the_body_from_back_to_belly(sample, synth):
             profile = back_to_belly(d / "images", camera)
             if profile is not None:
                 print(f"    camera {camera} {name:>9}: " + " ".join(f"{v:3.0f}" for v in profile))
+    print("  the abdomen's bands along the back, spread over grey, real / synthetic:")
+    for camera in ABDOMEN_COLUMNS:
+        a, b = (band_contrast(d / "images", camera) for d in (sample, synth))
+        if a is not None and b is not None:
+            print(f"    camera {camera}: {a:.2f} / {b:.2f}")
 
 
 def main():
