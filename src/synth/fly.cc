@@ -335,7 +335,7 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
                          int seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
       g.capsules.push_back({a, b, r_a * s, Part::kLeg, kLegAlbedo[seg], seg == 0 ? 0.85 : 1.0, r_b / r_a,
-                            static_cast<int>(l)});
+                            static_cast<int>(l), seg == 3});
     };
     for (int seg = 0; seg < 4; ++seg) {
       const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];

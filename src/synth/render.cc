@@ -56,7 +56,17 @@ struct CamCapsule {
   double albedo;
   double opacity;
   int limb;
+  bool tarsomeres = false;
 };
+
+// A tarsus's grey relative to its own at `along` (0 at its base, 1 at its tip): the joints
+// between its five tarsomeres, the first as long as the other four together nearly, darker.
+double TarsomereJoints(double along) {
+  constexpr std::array<double, 4> kJoints = {0.42, 0.62, 0.76, 0.88};
+  double dark = 0.0;
+  for (const double joint : kJoints) dark = std::max(dark, std::exp(-std::pow((along - joint) / 0.022, 2)));
+  return 1.0 - 0.45 * dark;
+}
 
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (Always inlined, as HitAt below: called per
 // pixel from several places, where GCC would otherwise keep some calls, 7-20 % of a render.)
@@ -92,7 +102,7 @@ CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, con
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
   return {RayCapsule(camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.radius * c.taper),
-          c.albedo, c.opacity, c.limb};
+          c.albedo, c.opacity, c.limb, c.tarsomeres};
 }
 
 cv::Rect EllipsoidFootprint(const Camera& camera, const CamEllipsoid& ce) {
@@ -410,8 +420,13 @@ void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const Limb
         if (opacity > limb[0]) {
           // The cuticle's hair and bristles mottle it, on the leg (its coordinates from the
           // segment's start, turned into the world's, so that every camera sees the same).
-          const Eigen::Vector3d on_leg = rotation.transpose() * (t * unit_d - capsule.shape.a());
-          const double hair = 0.90 + 0.20 * ValueNoise(on_leg * (1.0 / 0.025));
+          const Eigen::Vector3d from_base = t * unit_d - capsule.shape.a();
+          const Eigen::Vector3d on_leg = rotation.transpose() * from_base;
+          double hair = 0.90 + 0.20 * ValueNoise(on_leg * (1.0 / 0.025));
+          if (capsule.tarsomeres) {
+            const Eigen::Vector3d axis = capsule.shape.b() - capsule.shape.a();
+            hair *= TarsomereJoints(from_base.dot(axis) / axis.squaredNorm());
+          }
           limb[0] = static_cast<float>(opacity);
           limb[1] = static_cast<float>(capsule.albedo * (0.62 + 0.38 * facing) * hair);
         }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <utility>
 #include <vector>
 
 #include "df3d/io/config_files.h"
@@ -576,6 +577,26 @@ TEST_F(SynthLimb, IsMottledAlongItsLength) {
   ASSERT_GT(lowest, 100.0);
   EXPECT_GT(highest - lowest, 0.08 * highest);
   EXPECT_LT(highest - lowest, 0.3 * highest) << "a mottle, not blotches";
+}
+
+TEST_F(SynthLimb, ATarsusShowsItsTarsomeres) {
+  // Along a tarsus's core the joints between its tarsomeres are darker than their middles: the
+  // first joint 42 % of the way along, the next 62 %; the middles between them and the next at
+  // 52 % and 69 %. A leg segment without them shows no such dip (the mottle alone).
+  const Eigen::Vector3d a = -0.6 * across_, b = 0.6 * across_;
+  Capsule tarsus{a, b, 0.05, Part::kLeg, 0.6};
+  const auto grey = [&](const cv::Mat& image, double f) {
+    const Eigen::Vector2d p = camera_.Project(a + f * (b - a));
+    return static_cast<double>(
+        image.at<unsigned char>(static_cast<int>(std::lround(p.y())), static_cast<int>(std::lround(p.x()))));
+  };
+  const cv::Mat plain = Render({tarsus});
+  tarsus.tarsomeres = true;
+  const cv::Mat segmented = Render({tarsus});
+  for (const auto& [joint, middle] : {std::pair(0.42, 0.52), std::pair(0.62, 0.69)}) {
+    EXPECT_LT(grey(segmented, joint), 0.8 * grey(segmented, middle)) << "joint at " << joint;
+    EXPECT_GT(grey(plain, joint), 0.9 * grey(plain, middle)) << "no joint at " << joint;
+  }
 }
 
 TEST_F(SynthLimb, ItsJointsShowNoBrightKnob) {

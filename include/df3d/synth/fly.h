@@ -59,6 +59,8 @@ struct Capsule {
   // Consecutive capsules of the same limb (>= 0; -1: none) are drawn as one translucent body,
   // so that where two of them overlap, at a joint, their rims do not add up.
   int limb = -1;
+  // A tarsus: its five tarsomeres show, the joints between them darker.
+  bool tarsomeres = false;
 };
 
 struct FlyGeometry {
