@@ -26,7 +26,10 @@ sample's). Two tables:
   its upper outline to its lower; the median of each step over the columns; and the abdomen's
   dark bands along the back: over the abdomen's columns, the grey a fifth of the way down each
   run, less its running median over 31 columns, its 10-90 % spread over the median grey
-  (median over the frames).
+  (median over the frames);
+- the holder: its rows 4-34 (above the fly in every camera), frame 0: mean grey, the share of
+  saturated pixels, and its texture at 3-13 px (the mean absolute difference of a 3 px and a
+  13 px box blur: the cracks and streaks in the lights' highlights).
 """
 import collections
 import pathlib
@@ -219,6 +222,27 @@ def the_body_from_back_to_belly(sample, synth):
             print(f"    camera {camera}: {a:.2f} / {b:.2f}")
 
 
+def box_blur(image, size):
+    """The mean over a size x size box (edges repeated), by cumulative sums."""
+    padded = np.pad(image, size // 2, mode="edge")
+    c = np.pad(padded.cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    h, w = image.shape
+    return (c[size:size + h, size:size + w] - c[:h, size:size + w] - c[size:size + h, :w] + c[:h, :w]) / size**2
+
+
+def the_holder(sample, synth):
+    print()
+    print("the holder, rows 4-34 of frame 0, real / synthetic: mean grey, saturated share, texture at 3-13 px")
+    for camera in range(7):
+        r, o = (first_image(d / "images", camera) for d in (sample, synth))
+        if r is None or o is None:
+            continue
+        (m0, s0, t0), (m1, s1, t1) = ((band.mean(), (band >= 250).mean(),
+                                       np.abs(box_blur(band, 3) - box_blur(band, 13))[2:-2, 2:-2].mean())
+                                      for band in (grey(p)[4:34] * 255.0 for p in (r, o)))
+        print(f"    camera {camera}: {m0:5.1f} / {m1:<5.1f} {s0:.3f} / {s1:.3f} {t0:4.2f} / {t1:.2f}")
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -255,6 +279,7 @@ def main():
         print(f"{'all':>6} {'':>15} {'':>15} {'':>17} {np.mean(overlaps):>18.3f}")
     where_the_gradient_is(sample, synth)
     the_body_from_back_to_belly(sample, synth)
+    the_holder(sample, synth)
 
 
 if __name__ == "__main__":
