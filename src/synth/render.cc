@@ -60,7 +60,8 @@ struct CamCapsule {
 };
 
 // A tarsus's grey relative to its own at `along` (0 at its base, 1 at its tip): the joints
-// between its five tarsomeres, the first as long as the other four together nearly, darker.
+// between its five tarsomeres are darker; the first, the basitarsus, is nearly as long as the
+// other four together.
 double TarsomereJoints(double along) {
   constexpr std::array<double, 4> kJoints = {0.42, 0.62, 0.76, 0.88};
   double dark = 0.0;
@@ -87,7 +88,7 @@ double Shade(double albedo, const Eigen::Vector3d& normal, const Eigen::Vector3d
   // Diffuse infrared light from the cameras' side, a little from above, and what the bright ball
   // reflects up onto the fly's underside: the sample's side and rear views are darkest along the
   // back and brightest two thirds of the way down (bench/synth_realism.py, "the body from back to
-  // belly"), where light from above made the back the brightest.
+  // belly"; with most of the light from above, as before, the back was the brightest).
   const double facing = std::abs(normal.dot(view));
   const double up_facing = normal.dot(up);
   const double top = std::max(0.0, up_facing), bottom = std::max(0.0, -up_facing);
