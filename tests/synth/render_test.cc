@@ -41,6 +41,11 @@ int HolderEdgeRow(const CameraRenderer& renderer, int column) {
   return static_cast<int>(std::ceil(renderer.Holder().edge.at(column))) + 2;
 }
 
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
 TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
   // The background alone (holder and ball) in camera 0, which sees the fly obliquely and to
   // which the holder shines, for flies mounted differently (seeds), the cameras the same.
@@ -384,9 +389,24 @@ TEST(SynthBall, ItsOutlineFadesIntoTheBlack) {
     share.push_back(static_cast<double>(step) / image.at<unsigned char>(y + 12, x));
   }
   ASSERT_GE(share.size(), 50u);
-  std::nth_element(share.begin(), share.begin() + share.size() / 2, share.end());
-  EXPECT_LT(share[share.size() / 2], 0.5);
+  EXPECT_LT(Median(share), 0.5);
 }
+
+// A standing fly (seed 3) as camera 1 sees it from the side, without sensor noise.
+struct StandingFlyFromTheSide {
+  StandingFlyFromTheSide()
+      : camera(TrueCameras(Fly().rig, 3).cameras[1]),
+        fly(3),
+        scene(MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(Fly().rig))),
+        renderer(camera, scene, RenderOptions{.noise = {.max_noise = 0.0}}),
+        image(renderer.Render(scene.fly, 0, &buffers).image.clone()) {}
+  Camera camera;
+  FlyModel fly;
+  Scene scene;
+  CameraRenderer renderer;
+  RenderBuffers buffers;
+  cv::Mat image;
+};
 
 TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   // The sample's side cameras see the fly's upper outline as a translucent body under sharp optics:
@@ -397,15 +417,10 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   // before it the grey is still near black (no halo of blur; 6 here), and the steepest step is at
   // least 15 levels a pixel (16). With the optics and depth of field of 2528186, 1.5 px and 3 px a
   // unit, this scene gives 11 and 14.
-  const Rig& rig = Fly().rig;
-  const Camera camera = TrueCameras(rig, 3).cameras[1];
-  const FlyModel fly(3);
-  const Scene scene = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
-  RenderBuffers buffers;
-  const RenderOptions options{.noise = {.max_noise = 0.0}};
-  const CameraRenderer renderer(camera, scene, options);
-  const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image.clone();
-  const cv::Mat without = renderer.Render(FlyGeometry{}, 0, &buffers).image;  // holder and ball
+  StandingFlyFromTheSide view;
+  const CameraRenderer& renderer = view.renderer;
+  const cv::Mat& image = view.image;
+  const cv::Mat without = renderer.Render(FlyGeometry{}, 0, &view.buffers).image;  // holder and ball
   const auto grey = [&](int x, int y) { return static_cast<int>(image.at<unsigned char>(y, x)); };
   std::vector<double> before, steepest;
   for (int x = 150; x < image.cols - 210; x += 5) {
@@ -421,12 +436,8 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
     steepest.push_back(step);
   }
   ASSERT_GE(before.size(), 20u);
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  EXPECT_LT(median(before), 8.5);
-  EXPECT_GE(median(steepest), 15.0);
+  EXPECT_LT(Median(before), 8.5);
+  EXPECT_GE(Median(steepest), 15.0);
 }
 
 TEST(SynthRender, TheBodyIsDarkerAlongItsBackThanTowardsItsBelly) {
@@ -437,16 +448,11 @@ TEST(SynthRender, TheBodyIsDarkerAlongItsBackThanTowardsItsBelly) {
   // below the holder and is the body's (60-200 px): the median grey a fifth of the way down is
   // at least 8 levels below the median at two thirds (114 and 127 here; with the light from
   // above of 01772f1, 132 and 123).
-  const Rig& rig = Fly().rig;
-  const Camera camera = TrueCameras(rig, 3).cameras[1];
-  const FlyModel fly(3);
-  const Scene scene = MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(rig));
-  RenderBuffers buffers;
-  const CameraRenderer renderer(camera, scene, RenderOptions{.noise = {.max_noise = 0.0}});
-  const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image;
+  const StandingFlyFromTheSide view;
+  const cv::Mat& image = view.image;
   std::vector<double> back, belly;
   for (int x = 0; x < image.cols; x += 4) {
-    int y = HolderEdgeRow(renderer, x);
+    int y = HolderEdgeRow(view.renderer, x);
     while (y < image.rows && image.at<unsigned char>(y, x) <= 40) ++y;
     int end = y;
     while (end < image.rows && image.at<unsigned char>(end, x) > 40) ++end;
@@ -455,11 +461,7 @@ TEST(SynthRender, TheBodyIsDarkerAlongItsBackThanTowardsItsBelly) {
     belly.push_back(image.at<unsigned char>(y + 2 * (end - y) / 3, x));
   }
   ASSERT_GE(back.size(), 30u);
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
-  EXPECT_GE(median(belly) - median(back), 8.0);
+  EXPECT_GE(Median(belly) - Median(back), 8.0);
 }
 
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
