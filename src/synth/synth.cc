@@ -135,30 +135,30 @@ SynthSummary RunSynth(const SynthOptions& options) {
     pool.push_back(std::move(buffers));
   };
   const auto scene_of = [&](int f) { return MakeScene(fly.Geometry(poses[f]), fly, body); };
-  // Renders view (f, c) of `scene` (frame f's) in `buffers`, records the truth, and hands the
-  // image to `use`.
+  // Records the truth of view (f, c) of `scene` (frame f's) without drawing it: the depth at the
+  // joints' pixels only, which gives the same visibility as a render.
+  const auto depth_test = [&](int f, int c, const Scene& scene) {
+    const Camera& camera = truth_cameras.cameras[c];
+    std::vector<cv::Point> pixels;
+    std::vector<int> joints;
+    for (int j = 0; j < truth.joints; ++j) {
+      truth.pixel[truth.Index(f, c, j)] = camera.Project(keypoints[f][j]);
+      if (const auto pixel = VisibilityPixel(camera, keypoints[f][j])) {
+        pixels.push_back(*pixel);
+        joints.push_back(j);
+      }
+    }
+    const std::vector<float> depth = renderers[c].DepthAt(scene.fly, pixels);
+    for (std::size_t k = 0; k < joints.size(); ++k) {
+      truth.visible[truth.Index(f, c, joints[k])] =
+          IsVisible(camera, depth[k], keypoints[f][joints[k]], kVisibilityToleranceMm);
+    }
+    progress.Advance();
+  };
+  // Renders view (f, c) of `scene` in `buffers`, records the truth, and hands the image to `use`.
   const auto render = [&](int f, int c, const Scene& scene, RenderBuffers& buffers,
                           const std::function<void(const cv::Mat&)>& use) {
     const Camera& camera = truth_cameras.cameras[c];
-    if (!options.images) {
-      // Truth only: the depth at the joints' pixels, nothing drawn (the same visibility).
-      std::vector<cv::Point> pixels;
-      std::vector<int> joints;
-      for (int j = 0; j < truth.joints; ++j) {
-        truth.pixel[truth.Index(f, c, j)] = camera.Project(keypoints[f][j]);
-        if (const auto pixel = VisibilityPixel(camera, keypoints[f][j])) {
-          pixels.push_back(*pixel);
-          joints.push_back(j);
-        }
-      }
-      const std::vector<float> depth = renderers[c].DepthAt(scene.fly, pixels);
-      for (std::size_t k = 0; k < joints.size(); ++k) {
-        truth.visible[truth.Index(f, c, joints[k])] =
-            IsVisible(camera, depth[k], keypoints[f][joints[k]], kVisibilityToleranceMm);
-      }
-      progress.Advance();
-      return;
-    }
     const View view = renderers[c].Render(scene.fly, FrameSeed(options.seed, f, c), &buffers);
     for (int j = 0; j < truth.joints; ++j) {
       const std::size_t i = truth.Index(f, c, j);
@@ -210,17 +210,20 @@ SynthSummary RunSynth(const SynthOptions& options) {
       std::call_once(shared.made, [&] {
         for (int f = first; f < end; ++f) shared.scenes.push_back(scene_of(f));
       });
-      auto buffers = acquire();
-      for (int f = first; f < end; ++f) {
-        render(f, c, shared.scenes[f - first], *buffers, [&](const cv::Mat& image) {
-          if (!options.images) return;
-          const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
-          if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
-          std::lock_guard lock(count_mutex);
-          ++images_written;
-        });
+      if (!options.images) {
+        for (int f = first; f < end; ++f) depth_test(f, c, shared.scenes[f - first]);
+      } else {
+        auto buffers = acquire();
+        for (int f = first; f < end; ++f) {
+          render(f, c, shared.scenes[f - first], *buffers, [&](const cv::Mat& image) {
+            const fs::path file = dir / "images" / fmt::format("camera_{}_img_{}.jpg", rig.cameras[c].id, f);
+            if (!cv::imwrite(file.string(), image, jpeg)) ThrowInputError("cannot write {}", file.string());
+            std::lock_guard lock(count_mutex);
+            ++images_written;
+          });
+        }
+        release(std::move(buffers));
       }
-      release(std::move(buffers));
       if (--shared.cameras_left == 0) std::vector<Scene>().swap(shared.scenes);
     });
   }
