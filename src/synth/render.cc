@@ -110,9 +110,8 @@ cv::Rect EllipsoidFootprint(const Camera& camera, const CamEllipsoid& ce) {
   return Footprint(camera, ce.centre, ce.reach);
 }
 
-cv::Rect CapsuleFootprint(const Camera& camera, const CamCapsule& cc) {
-  return Footprint(camera, cc.shape.a(), cc.shape.radius_a()) |
-         Footprint(camera, cc.shape.b(), cc.shape.radius_b());
+cv::Rect CapsuleFootprint(const Camera& camera, const RayCapsule& shape) {
+  return Footprint(camera, shape.a(), shape.radius_a()) | Footprint(camera, shape.b(), shape.radius_b());
 }
 
 // Calls f(x, y) for the pixels of `box` in the silhouette's spans.
@@ -455,15 +454,15 @@ cv::Rect DrawBristle(const Camera& camera, const Capsule& bristle, cv::Mat& shad
   const Eigen::Vector3d base = camera.WorldToCamera(bristle.a), tip = camera.WorldToCamera(bristle.b);
   const double pixels = camera.intrinsics[0] / base.z();  // per unit
   const double wide = std::max(bristle.radius, 0.5 * kBristleWidth / pixels);
-  const CamCapsule hair{RayCapsule(base, tip, wide, wide), bristle.albedo, bristle.opacity, bristle.limb};
+  const RayCapsule hair(base, tip, wide, wide);
   const Eigen::Vector3d axis = tip - base;
   const double narrowing = 1.0 - bristle.taper;  // of its radius, from base to tip
   const cv::Rect box = CapsuleFootprint(camera, hair);
-  const double nearest_z = hair.shape.NearestZ();
+  const double nearest_z = hair.NearestZ();
   ForEachPixel(CapsuleSilhouette(camera, base, tip, wide, wide), box, [&](int x, int y) {
     if (nearest_z >= depth.at<float>(y, x)) return;  // behind what is there
     const Eigen::Vector3d unit_d = Unit(ray(x, y));
-    const double t = hair.shape.Intersect(unit_d, nullptr);
+    const double t = hair.Intersect(unit_d, nullptr);
     if (t <= 0.0 || t * unit_d.z() >= depth.at<float>(y, x)) return;
     const double along = std::clamp((t * unit_d - base).dot(axis) / axis.squaredNorm(), 0.0, 1.0);
     const double opacity = bristle.opacity * bristle.radius * (1.0 - narrowing * along) / wide;
@@ -493,7 +492,7 @@ cv::Rect DrawFly(const Camera& camera, const FlyGeometry& fly, const Eigen::Vect
   LimbsInCamera limbs;
   for (const Capsule& c : fly.capsules) {
     const CamCapsule& cc = limbs.capsules.emplace_back(InCamera(camera, c));
-    limbs.boxes.push_back(CapsuleFootprint(camera, cc));
+    limbs.boxes.push_back(CapsuleFootprint(camera, cc.shape));
     limbs.silhouettes.emplace_back(camera, cc.shape.a(), cc.shape.b(), cc.shape.radius_a(),
                                    cc.shape.radius_b());
   }
@@ -641,7 +640,7 @@ std::vector<float> CameraRenderer::DepthAt(const FlyGeometry& fly,
   }
   for (const Capsule& c : fly.capsules) {
     const CamCapsule cc = InCamera(camera_, c);
-    const cv::Rect box = CapsuleFootprint(camera_, cc);
+    const cv::Rect box = CapsuleFootprint(camera_, cc.shape);
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (!box.contains(pixels[k])) continue;
       const Eigen::Vector3d unit_d = Unit(ray(pixels[k].x, pixels[k].y));
