@@ -29,7 +29,10 @@ sample's). Two tables:
   (median over the frames);
 - the holder: its rows 4-34 (above the fly in every camera), frame 0: mean grey, the share of
   saturated pixels, and its texture at 3-13 px (the mean absolute difference of a 3 px and a
-  13 px box blur: the cracks and streaks in the lights' highlights).
+  13 px box blur: the cracks and streaks in the lights' highlights);
+- the coxae: per pair of legs, the 95th percentile of the grey in a 25 px box around each coxa's
+  middle (half way from body_coxa to coxa_femur: DeepFly3D's detections on the sample, the truth
+  on the synthetic fly), over frames 0-7 and every camera: median and 90th percentile.
 """
 import collections
 import pathlib
@@ -243,6 +246,39 @@ def the_holder(sample, synth):
         print(f"    camera {camera}: {m0:5.1f} / {m1:<5.1f} {s0:.3f} / {s1:.3f} {t0:4.2f} / {t1:.2f}")
 
 
+def coxa_brightness(experiment, points):
+    """Per pair of legs (F, M, H), the 95th percentiles of the grey (255 levels) in 25 px boxes
+    around the coxae's middles, frames 0-7."""
+    joints = collections.defaultdict(dict)
+    for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only=False):
+        if frame_index < 8:
+            joints[(frame_index, camera)][joint] = np.array((x, y))
+    found = collections.defaultdict(list)
+    for (frame_index, camera), at in joints.items():
+        path = frame(experiment / "images", camera, frame_index)
+        if path is None:
+            continue
+        image = grey(path) * 255.0
+        for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
+            if f"{leg}_body_coxa" in at and f"{leg}_coxa_femur" in at:
+                x, y = ((at[f"{leg}_body_coxa"] + at[f"{leg}_coxa_femur"]) / 2).astype(int)
+                box = image[max(0, y - 12):y + 13, max(0, x - 12):x + 13]
+                if box.size:
+                    found[leg[1]].append(np.percentile(box, 95))
+    return found
+
+
+def the_coxae(sample, synth):
+    print()
+    print("the coxae: 95th percentile of the grey around each, median (90th percentile), real / synthetic")
+    real = coxa_brightness(sample, sample / "points2d.csv")
+    ours = coxa_brightness(synth, synth / "truth" / "points2d.csv")
+    for pair, name in (("F", "front"), ("M", "middle"), ("H", "hind")):
+        if real[pair] and ours[pair]:
+            a, b = (f"{np.median(v):.0f} ({np.percentile(v, 90):.0f})" for v in (real[pair], ours[pair]))
+            print(f"    {name:>6}: {a} / {b}")
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -280,6 +316,7 @@ def main():
     where_the_gradient_is(sample, synth)
     the_body_from_back_to_belly(sample, synth)
     the_holder(sample, synth)
+    the_coxae(sample, synth)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,9 @@ constexpr double kFemurThickest = 0.068;
 // Their albedos: the thin distal segments are dimmer, as in the sample, whose femora, tibiae and
 // tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
+// The front legs' coxae are paler still: the sample's brightest parts (around them grey 171 of
+// 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae").
+constexpr double kFrontCoxaAlbedo = 0.72;
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
@@ -334,7 +337,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     const auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r_a, double r_b,
                          int seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
-      g.capsules.push_back({a, b, r_a * s, Part::kLeg, kLegAlbedo[seg], seg == 0 ? 0.85 : 1.0, r_b / r_a,
+      const double albedo = seg == 0 && l % 3 == 0 ? kFrontCoxaAlbedo : kLegAlbedo[seg];
+      g.capsules.push_back({a, b, r_a * s, Part::kLeg, albedo, seg == 0 ? 0.85 : 1.0, r_b / r_a,
                             static_cast<int>(l), seg == 3});
     };
     for (int seg = 0; seg < 4; ++seg) {

@@ -7,8 +7,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -462,6 +464,30 @@ TEST(SynthRender, TheBodyIsDarkerAlongItsBackThanTowardsItsBelly) {
   }
   ASSERT_GE(back.size(), 30u);
   EXPECT_GE(Median(belly) - Median(back), 8.0);
+}
+
+TEST(SynthRender, TheFrontCoxaeAreTheBrightestOfTheLegs) {
+  // In the sample the front legs' coxae are the fly's brightest parts (the 95th percentile of the
+  // grey in a 25 px box around a coxa's middle: 171 of 255 for the front legs, 149 for the middle
+  // and hind ones; bench/synth_realism.py). A standing fly from the side (camera 1, its right
+  // side): the box around the right front coxa is at least 25 levels brighter than the one
+  // around the right middle coxa (183 and 145 here; 156 and 145 with the front coxae as pale as
+  // the others, as before).
+  const StandingFlyFromTheSide view;
+  const BodyFrame body = AnimalFrame(Fly().rig);
+  std::map<std::string, Eigen::Vector3d> at;
+  for (const auto& [name, p] : view.fly.Keypoints(StandingPose())) at[name] = body.ToWorld(p);
+  const auto brightness = [&](const std::string& leg) {
+    const Eigen::Vector2d middle =
+        view.camera.Project(0.5 * (at.at(leg + "_body_coxa") + at.at(leg + "_coxa_femur")));
+    const cv::Rect box(static_cast<int>(middle.x()) - 12, static_cast<int>(middle.y()) - 12, 25, 25);
+    std::vector<double> grey;
+    for (int y = box.y; y < box.y + box.height; ++y)
+      for (int x = box.x; x < box.x + box.width; ++x) grey.push_back(view.image.at<unsigned char>(y, x));
+    std::sort(grey.begin(), grey.end());
+    return grey[grey.size() * 95 / 100];
+  };
+  EXPECT_GE(brightness("RF"), brightness("RM") + 25.0);
 }
 
 TEST(SynthRender, TheThoraxsSideShowsItsPleuralSutures) {
