@@ -480,10 +480,14 @@ TEST(SynthRender, TheFrontCoxaeAreTheBrightestOfTheLegs) {
   const auto brightness = [&](const std::string& leg) {
     const Eigen::Vector2d middle =
         view.camera.Project(0.5 * (at.at(leg + "_body_coxa") + at.at(leg + "_coxa_femur")));
-    const cv::Rect box(static_cast<int>(middle.x()) - 12, static_cast<int>(middle.y()) - 12, 25, 25);
+    const cv::Rect box =
+        cv::Rect(static_cast<int>(middle.x()) - 12, static_cast<int>(middle.y()) - 12, 25, 25) &
+        cv::Rect(0, 0, view.image.cols, view.image.rows);
     std::vector<double> grey;
     for (int y = box.y; y < box.y + box.height; ++y)
       for (int x = box.x; x < box.x + box.width; ++x) grey.push_back(view.image.at<unsigned char>(y, x));
+    EXPECT_FALSE(grey.empty()) << leg << "'s coxa outside the image";
+    if (grey.empty()) return 0.0;
     std::sort(grey.begin(), grey.end());
     return grey[grey.size() * 95 / 100];
   };
