@@ -32,7 +32,10 @@ sample's). Two tables:
   13 px box blur: the cracks and streaks in the lights' highlights);
 - the coxae: per pair of legs, the 95th percentile of the grey in a 25 px box around each coxa's
   middle (half way from body_coxa to coxa_femur: DeepFly3D's detections on the sample, the truth
-  on the synthetic fly), over frames 0-7 and every camera: median and 90th percentile.
+  on the synthetic fly), over frames 0-7 and every camera: median and 90th percentile;
+- the holder's lower edge in camera 1, frame 0: at eight columns away from the fly, the first
+  row of 8 below grey 12 (median of 7 columns). (In camera 5 the sample's holder is too dark,
+  grey ~18, for this.)
 """
 import collections
 import pathlib
@@ -279,6 +282,31 @@ def the_coxae(sample, synth):
             print(f"    {name:>6}: {a} / {b}")
 
 
+HOLDER_EDGE_COLUMNS = (40, 120, 200, 280, 680, 760, 840, 920)
+
+
+def holder_edge_row(image, x):
+    """The first row of 8 below grey 12 (255 levels) down column x (median of 7), or -1."""
+    column = np.median(image[:, x - 3:x + 4], axis=1) * 255.0
+    dark = column < 12
+    for y in range(len(column) - 8):
+        if dark[y:y + 8].all():
+            return y
+    return -1
+
+
+def the_holders_edge(sample, synth):
+    r, o = (first_image(d / "images", 1) for d in (sample, synth))
+    if r is None or o is None:
+        return
+    print()
+    print("the holder's lower edge, camera 1, frame 0 (row at columns " +
+          ", ".join(str(x) for x in HOLDER_EDGE_COLUMNS) + "):")
+    for name, path in (("real", r), ("synthetic", o)):
+        image = grey(path)
+        print(f"    {name:>9}: " + " ".join(f"{holder_edge_row(image, x):3d}" for x in HOLDER_EDGE_COLUMNS))
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -317,6 +345,7 @@ def main():
     the_body_from_back_to_belly(sample, synth)
     the_holder(sample, synth)
     the_coxae(sample, synth)
+    the_holders_edge(sample, synth)
 
 
 if __name__ == "__main__":
