@@ -43,6 +43,7 @@ import sys
 
 import numpy as np
 from PIL import Image
+from scipy import ndimage
 
 import points2d_csv
 
@@ -228,12 +229,12 @@ def the_body_from_back_to_belly(sample, synth):
             print(f"    camera {camera}: {a:.2f} / {b:.2f}")
 
 
-def box_blur(image, size):
-    """The mean over a size x size box (edges repeated), by cumulative sums."""
-    padded = np.pad(image, size // 2, mode="edge")
-    c = np.pad(padded.cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    h, w = image.shape
-    return (c[size:size + h, size:size + w] - c[:h, size:size + w] - c[size:size + h, :w] + c[:h, :w]) / size**2
+def holder_band(image):
+    """Rows 4-34 of an image (0-1): mean grey and saturated share (255 levels), and the texture
+    at 3-13 px (mean absolute difference of a 3 px and a 13 px box blur)."""
+    band = image[4:34] * 255.0
+    texture = ndimage.uniform_filter(band, 3, mode="nearest") - ndimage.uniform_filter(band, 13, mode="nearest")
+    return band.mean(), (band >= 250).mean(), np.abs(texture)[2:-2, 2:-2].mean()
 
 
 def the_holder(sample, synth):
@@ -243,9 +244,7 @@ def the_holder(sample, synth):
         r, o = (first_image(d / "images", camera) for d in (sample, synth))
         if r is None or o is None:
             continue
-        (m0, s0, t0), (m1, s1, t1) = ((band.mean(), (band >= 250).mean(),
-                                       np.abs(box_blur(band, 3) - box_blur(band, 13))[2:-2, 2:-2].mean())
-                                      for band in (grey(p)[4:34] * 255.0 for p in (r, o)))
+        (m0, s0, t0), (m1, s1, t1) = (holder_band(grey(p)) for p in (r, o))
         print(f"    camera {camera}: {m0:5.1f} / {m1:<5.1f} {s0:.3f} / {s1:.3f} {t0:4.2f} / {t1:.2f}")
 
 

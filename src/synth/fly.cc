@@ -337,7 +337,8 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     const auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r_a, double r_b,
                          int seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
-      const double albedo = seg == 0 && l % 3 == 0 ? kFrontCoxaAlbedo : kLegAlbedo[seg];
+      const bool front = l % 3 == 0;  // legs in kLegNames' order: RF RM RH LF LM LH
+      const double albedo = seg == 0 && front ? kFrontCoxaAlbedo : kLegAlbedo[seg];
       g.capsules.push_back({a, b, r_a * s, Part::kLeg, albedo, seg == 0 ? 0.85 : 1.0, r_b / r_a,
                             static_cast<int>(l), seg == 3});
     };

@@ -64,9 +64,10 @@ struct CamCapsule {
 // other four together.
 double TarsomereJoints(double along) {
   constexpr std::array<double, 4> kJoints = {0.42, 0.62, 0.76, 0.88};
-  double dark = 0.0;
-  for (const double joint : kJoints) dark = std::max(dark, std::exp(-std::pow((along - joint) / 0.022, 2)));
-  return 1.0 - 0.45 * dark;
+  double nearest = std::numeric_limits<double>::infinity();  // the distance to the nearest joint
+  for (const double joint : kJoints) nearest = std::min(nearest, std::abs(along - joint));
+  const double u = nearest / 0.022;
+  return 1.0 - 0.45 * std::exp(-u * u);
 }
 
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (Always inlined, as HitAt below: called per

@@ -134,7 +134,8 @@ TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
 
 TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
   // In the sample the holder above the fly is grey 0.4-0.56 to cameras 0, 2, 3, 4 and 6 and
-  // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0).
+  // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0; here 0.17 and 0.16, before
+  // the side cameras' plate was darkened 0.23 and 0.22).
   // The lights' highlights in it saturate the sensor in the oblique and front cameras: in the
   // sample 4.0 % of their top 120 rows, against 0.14 % in the side cameras.
   std::array<double, 7> top{}, saturated{};
@@ -145,7 +146,7 @@ TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
     const cv::Mat upper = image.rowRange(0, 120);
     saturated[c] = static_cast<double>(cv::countNonZero(upper >= 250)) / upper.total();
   }
-  for (int c : {1, 5}) EXPECT_LT(top[c], 0.25) << "camera " << c;
+  for (int c : {1, 5}) EXPECT_LT(top[c], 0.20) << "camera " << c;
   for (int c : {0, 2, 3, 4, 6}) EXPECT_GT(top[c], 0.35) << "camera " << c;
   const double oblique = (saturated[0] + saturated[2] + saturated[3] + saturated[4] + saturated[6]) / 5.0;
   EXPECT_GT(oblique, 0.01);
