@@ -14,35 +14,80 @@
 namespace df3d::synth {
 namespace {
 
-// The holder's lower edge in a camera: per image column, the row above which the holder is. The
-// edge is the line through scene.holder_edge in the holder's plane, across the camera's
+constexpr double kLip = 0.12;  // the holder's front part's rim comes down over this far (units)
+
+// How much of the holder's clear front part a camera that sees the fly from the side makes out
+// at `ahead` units ahead of the edge over the thorax: 0 behind the face, 1 ahead of it, rising
+// over kLip (`lead` units earlier than its rim comes down, FrontPart(ahead, 0)).
+double FrontPart(double ahead, const Scene& scene, double lead) {
+  const double t = std::clamp((ahead + lead - scene.holder_face + kLip) / kLip, 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+// How far the holder's rim is lifted above its plane (units, negative: below) there, as that
+// camera makes it out: climbing behind the thorax and again ahead of the face, where the front
+// part comes down as low as the eyes. (The sample's side views: rows 61-125 over the abdomen,
+// the thorax's top at ~120, 204 just ahead of the face, climbing to 146 at the image's edge.)
+constexpr double kBack = 1.1;  // the climb behind the thorax starts this far behind the edge (units)
+
+double ClimbBehind(double ahead) {
+  constexpr double kClimbBehind = 0.25;  // units up per unit behind, at first
+  constexpr double kHighest = 0.45;      // and no higher than this (units)
+  return kHighest * (1.0 - std::exp(-kClimbBehind / kHighest * std::max(0.0, -kBack - ahead)));
+}
+
+double SideProfile(double ahead, const Scene& scene) {
+  constexpr double kClimbAhead = 0.17;  // units up per unit ahead of the face
+  return ClimbBehind(ahead) + kClimbAhead * std::max(0.0, ahead - scene.holder_face) -
+         scene.holder_drop * FrontPart(ahead, scene, 0.0);
+}
+
+// The holder's lower edge in a camera, per image column: the row above which the holder is, how
+// much of it is its front part there (FrontPart), and how much of the fly's reflection it shows
+// (1 where it passes over the fly; less on the front part and where it climbs away behind).
+struct HolderEdge {
+  std::vector<double> rows, front, mirror;
+};
+
+// The edge is the line through scene.holder_edge in the holder's plane, across the camera's
 // horizontal direction to the fly (`towards_camera`), bowed up by kHolderBow times the square of
 // the distance from the fly, as the rim of a shallow dish; so that the plate's tilt, the bow and
-// the perspective curve and tilt it differently in each camera.
-std::vector<double> HolderEdgeRows(const Camera& camera, const Scene& scene,
-                                   const Eigen::Vector3d& towards_camera) {
+// the perspective curve and tilt it differently in each camera. To a camera that sees the fly
+// from the side (`side` 1; 0 from the front and obliquely), the rim follows SideProfile.
+HolderEdge HolderEdgeRows(const Camera& camera, const Scene& scene, const Eigen::Vector3d& towards_camera,
+                          double side) {
   constexpr double kHolderBow = 0.008;  // per unit of the calibration
   constexpr double kReach = 12.0;       // the edge is followed this far to either side (units)
   const Eigen::Vector3d& normal = scene.holder_normal;
   const Eigen::Vector3d along = towards_camera.cross(normal).normalized();
-  // The projected edge, as (column, row) pairs in the order of the columns.
-  std::vector<Eigen::Vector2d> curve;
+  // The projected edge, as (column, row, front part, mirror) in the order of the columns.
+  std::vector<Eigen::Vector4d> curve;
   for (double s = -kReach; s <= kReach; s += 0.02) {
-    const Eigen::Vector3d p = scene.holder_edge + s * along + kHolderBow * s * s * normal;
+    const double ahead = s * along.dot(scene.forward);
+    const double lift = kHolderBow * s * s + side * SideProfile(ahead, scene);
+    const Eigen::Vector3d p = scene.holder_edge + s * along + lift * normal;
     if (camera.WorldToCamera(p).z() <= 0.1) continue;
-    curve.push_back(camera.Project(p));
+    const Eigen::Vector2d q = camera.Project(p);
+    // The front part's own grey spans the columns where its rim comes down, whose steep drop the
+    // plate's bright rim would otherwise outline.
+    const double front = side * FrontPart(ahead, scene, kLip);
+    const double away = side * std::min(1.0, ClimbBehind(ahead) / 0.25);
+    curve.emplace_back(q.x(), q.y(), front, 1.0 - 0.8 * std::max(front, away));
   }
-  if (curve.size() < 2) return std::vector<double>(camera.width, -1.0);  // not in view: no holder
+  HolderEdge edge{std::vector<double>(camera.width, -1.0), std::vector<double>(camera.width, 0.0),
+                  std::vector<double>(camera.width, 1.0)};
+  if (curve.size() < 2) return edge;  // not in view: no holder
   if (curve.front().x() > curve.back().x()) std::reverse(curve.begin(), curve.end());
-  std::vector<double> rows(camera.width);
   std::size_t k = 0;
   for (int x = 0; x < camera.width; ++x) {
     while (k + 2 < curve.size() && curve[k + 1].x() < x) ++k;
-    const Eigen::Vector2d &a = curve[k], &b = curve[k + 1];
+    const Eigen::Vector4d &a = curve[k], &b = curve[k + 1];
     const double w = b.x() > a.x() ? std::clamp((x - a.x()) / (b.x() - a.x()), 0.0, 1.0) : 0.0;
-    rows[x] = a.y() + w * (b.y() - a.y());
+    edge.rows[x] = a.y() + w * (b.y() - a.y());
+    edge.front[x] = a.z() + w * (b.z() - a.z());
+    edge.mirror[x] = a.w() + w * (b.w() - a.w());
   }
-  return rows;
+  return edge;
 }
 
 // The crazed glue film on the plate where the lights mirror in it: a network of fine cracks (the
@@ -59,8 +104,9 @@ double Cracks(double x, double y, double salt) {
 
 // The holder of that edge and reflectance, with where and how much it mirrors the fly (each
 // pixel above the edge the row as far below it, dimmer further up), for an image of `rows`.
-HolderView Mirror(const std::vector<double>& edge, int rows, double reflectance) {
+HolderView Mirror(const HolderEdge& holder_edge, int rows, double reflectance) {
   constexpr double kFadePx = 80.0;  // e-folding distance above the edge
+  const std::vector<double>& edge = holder_edge.rows;
   HolderView holder{edge, reflectance, {}, {}};
   const int cols = static_cast<int>(edge.size());
   const int lowest = std::min(rows, static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end()))));
@@ -74,7 +120,7 @@ HolderView Mirror(const std::vector<double>& edge, int rows, double reflectance)
       const double above_edge = edge[x] - y;
       source[x] = above_edge <= 0.0 ? -1 : static_cast<int>(std::lround(edge[x] + above_edge));
       if (source[x] >= rows) source[x] = -1;
-      strength[x] = reflectance * std::exp(-above_edge / kFadePx);
+      strength[x] = reflectance * holder_edge.mirror[x] * std::exp(-above_edge / kFadePx);
     }
   }
   return holder;
@@ -104,7 +150,9 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   // Seen from the front, the lights are mirrored at a grazing angle, all along the edge: a thin
   // bright line there instead of the bands above it (the sample's front camera).
   const double frontal = std::pow(obliquity, 8);
-  std::vector<double> edge = HolderEdgeRows(camera, scene, towards_camera);
+  const double side = std::max(0.0, 1.0 - std::pow(obliquity / 0.35, 2));
+  const HolderEdge holder_edge = HolderEdgeRows(camera, scene, towards_camera, side);
+  const std::vector<double>& edge = holder_edge.rows;
   // The rig's lights mirrored in the glossy plate: one to three long bright bands along the
   // edge, tilted to it, each tapering to its ends, flat and saturating at its core with a crisp
   // rim, and broken up by the cracks of the glue film it lies on, which shows as a mottled strip
@@ -157,11 +205,21 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
       // Faint long reflections on the holder's underside, brightest near its edge.
       const double streak = std::pow(ValueNoise(Eigen::Vector3d(x / 200.0, y / 9.0, 3.0 + camera.id)), 4.0) *
                             std::exp(-above_edge / 35.0);
-      row[x] = static_cast<float>(
+      const double plate =
           dark * (0.08 + 0.12 * ValueNoise(Eigen::Vector3d(x / 120.0, y / 60.0, 1.5))) +
           sheen * (0.7 + 0.3 * ValueNoise(Eigen::Vector3d(x / 150.0, y / 60.0, 11.0 + camera.id))) + rim +
           film * 0.2 * (ValueNoise(Eigen::Vector3d(x / 8.0, y / 3.5, 13.0 + camera.id)) - 0.6 * crack) +
-          1.1 * highlight + 0.15 * streak);
+          1.1 * highlight + 0.15 * streak;
+      // The front part, where there is one: a dim, even grey, darkening towards its rim and
+      // fading into the black over its last 20 rows (the sample's camera 1: grey 20-55 ahead of
+      // the face, ~60 at the top).
+      const double front = holder_edge.front[x];
+      const double clear =
+          front <= 0.0
+              ? 0.0
+              : (0.07 + 0.10 * std::min(1.0, above_edge / 150.0)) * std::min(1.0, above_edge / 20.0) *
+                    (0.75 + 0.5 * ValueNoise(Eigen::Vector3d(x / 50.0, y / 35.0, 17.0 + camera.id)));
+      row[x] = static_cast<float>((1.0 - front) * plate + front * clear);
     }
   }
 
@@ -215,7 +273,7 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   }
   // The fly shows in the holder where the holder is dark, to the side cameras; in the oblique and
   // front ones the sheen outshines it.
-  return Mirror(edge, height, 0.7 * (1.0 - shine));
+  return Mirror(holder_edge, height, 0.7 * (1.0 - shine));
 }
 
 // The fly mirrored in the holder's glossy underside: above the edge, each pixel takes the fly's
@@ -254,8 +312,9 @@ cv::Rect ReflectFly(const HolderView& holder, const cv::Rect& fly, RenderBuffers
   for (int y = 0; y < lowest; ++y) {
     const float* r = b.reflection.ptr<float>(y);
     float* s = b.shade.ptr<float>(y);
+    const std::int16_t* fly_here = b.surface.ptr<std::int16_t>(y);
     for (int x = first; x <= last; ++x)
-      if (edge[x] - y > 0.0) s[x] += r[x];
+      if (edge[x] - y > 0.0 && fly_here[x] < 0) s[x] += r[x];  // behind the fly, not over it
   }
   return {first, 0, last - first + 1, lowest};
 }

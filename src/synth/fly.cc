@@ -203,6 +203,11 @@ FlyModel::FlyModel(std::uint64_t seed) {
   holder_.edge = Eigen::Vector3d(0.1, 0.0, 0.46 * dimensions_.scale);
   holder_.normal = Rotation(Eigen::Vector3d::UnitX(), roll) * Rotation(Eigen::Vector3d::UnitY(), pitch) *
                    Eigen::Vector3d::UnitZ();
+  // The front part comes down over the head's front at rest (its centre 0.18 ahead of the neck,
+  // half as long as 0.22), behind which the head hides its step; its rim reaches about as low as
+  // the eyes' middle (the sample's side views).
+  holder_.face = (kNeck.x() + 0.30) * dimensions_.scale - holder_.edge.x();
+  holder_.drop = 0.45 * dimensions_.scale * (1.0 + 0.15 * tilt(rng));
 }
 
 FlyPose FlyModel::OnBall(FlyPose pose) const {

@@ -94,6 +94,8 @@ Scene MakeScene(const FlyGeometry& body_geometry, const FlyModel& fly, const Bod
   scene.ball_centre = frame.ToWorld(fly.ball().centre);
   scene.holder_edge = frame.ToWorld(fly.holder().edge);
   scene.holder_normal = frame.axes * fly.holder().normal;
+  scene.holder_face = fly.holder().face;
+  scene.holder_drop = fly.holder().drop;
   scene.up = frame.axes.col(2);
   scene.forward = frame.axes.col(0);
   return scene;

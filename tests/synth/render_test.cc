@@ -72,6 +72,50 @@ TEST(SynthHolder, ItsEdgePassesOverTheThoraxAndTiltsWithTheFlysMount) {
   EXPECT_GT(*high - *low, 15) << "no two flies are mounted alike";
 }
 
+TEST(SynthHolder, ToTheSideCamerasItComesDownAheadOfTheFaceAndClimbsBehindTheAbdomen) {
+  // The sample's side cameras see the holder's lower edge as an arch: in camera 1, 61-125 over
+  // the abdomen, ~120 over the thorax, 204 just ahead of the face (a dim grey part of the holder,
+  // 20-55, comes down there) and 146 at the image's edge; the oblique cameras see no such arch.
+  // The background alone, for flies mounted differently (seeds): here the edge comes down by
+  // 80-108 px 0.2 units ahead of the face and climbs by 33-70 px 3 units behind the thorax in
+  // cameras 1 and 5, the part that comes down grey 25-35; cameras 0 and 6 within 25 px (the
+  // mount's tilt).
+  const Rig& rig = Fly().rig;
+  const CameraGroup cameras = TrueCameras(rig, 1);
+  RenderBuffers buffers;
+  for (const std::uint64_t seed : {1, 2, 3, 4}) {
+    const FlyModel fly(seed);
+    const Scene scene = MakeScene(FlyGeometry{}, fly, AnimalFrame(rig));
+    const Eigen::Vector3d ahead = scene.holder_edge + (fly.holder().face + 0.2) * scene.forward;
+    const Eigen::Vector3d behind = scene.holder_edge - 3.0 * scene.forward;
+    for (const int c : {0, 1, 5, 6}) {
+      const Camera& camera = cameras.cameras[c];
+      const CameraRenderer renderer(camera, scene, kSharp);
+      const std::vector<double>& edge = renderer.Holder().edge;
+      const auto row = [&](const Eigen::Vector3d& p) {
+        return edge.at(std::clamp(static_cast<int>(camera.Project(p).x()), 0, camera.width - 1));
+      };
+      const double over = row(scene.holder_edge), down = row(ahead) - over, up = over - row(behind);
+      if (c == 1 || c == 5) {
+        EXPECT_GT(down, 60.0) << "seed " << seed << ", camera " << c;
+        EXPECT_GT(up, 25.0) << "seed " << seed << ", camera " << c;
+        // The part that comes down is grey, not black, and ends in black.
+        const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image;
+        const int x = static_cast<int>(camera.Project(ahead).x());
+        const int rim = static_cast<int>(row(ahead));
+        const cv::Scalar part =
+            cv::mean(image(cv::Rect(x - 10, static_cast<int>(over), 20, rim - 25 - static_cast<int>(over))));
+        const cv::Scalar below = cv::mean(image(cv::Rect(x - 10, rim + 5, 20, 20)));
+        EXPECT_GT(part[0], 12.0) << "seed " << seed << ", camera " << c;
+        EXPECT_LT(below[0], 3.0) << "seed " << seed << ", camera " << c;
+      } else {
+        EXPECT_LT(std::abs(down), 30.0) << "seed " << seed << ", camera " << c;
+        EXPECT_LT(std::abs(up), 30.0) << "seed " << seed << ", camera " << c;
+      }
+    }
+  }
+}
+
 TEST(SynthHolder, SeenFromTheFrontEndsInAThinBrightLine) {
   // The sample's front camera (3) sees the holder even, grey 95 with a spread of 5 over its top
   // rows, ending in a thin bright line along its edge; the oblique cameras see the lights' broad
@@ -271,7 +315,9 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
     return cv::mean(image(cv::Rect(x0, edge - 25, 40, 20)))[0];
   };
   EXPECT_GT(band(with, over - 20), band(without, over - 20) + 30.0) << "over the fly";
-  EXPECT_NEAR(band(with, 10), band(without, 10), 2.0) << "at the image's left edge, far from it";
+  // (Behind the abdomen the edge climbs too near the image's top for the band.)
+  EXPECT_NEAR(band(with, camera.width - 50), band(without, camera.width - 50), 2.0)
+      << "at the image's right edge, ahead of the fly, far from it";
 }
 
 TEST(SynthHolder, ItsHighlightsAreBrokenUpByCracksAndFibres) {

@@ -102,10 +102,13 @@ struct Ball {
 };
 
 // The tether holder above the fly, as this fly is mounted under it, body frame: a plate whose
-// underside passes just below the top of the thorax, tilted a few degrees from level.
+// underside passes just below the top of the thorax, tilted a few degrees from level, with a
+// clear front part that comes down ahead of the face.
 struct Holder {
   Eigen::Vector3d edge = Eigen::Vector3d::Zero();     // where its lower edge passes over the thorax
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // its underside's normal, pointing up
+  double face = 0.0;  // how far ahead of `edge` the front part comes down, over the face (units)
+  double drop = 0.0;  // how far below `edge` the front part's rim reaches (units)
 };
 
 class FlyModel {

@@ -40,6 +40,8 @@ struct Scene {
   // world's up direction and the direction the fly faces.
   Eigen::Vector3d holder_edge;
   Eigen::Vector3d holder_normal;
+  double holder_face = 0.0;  // as Holder's face and drop
+  double holder_drop = 0.0;
   Eigen::Vector3d up;
   Eigen::Vector3d forward;
 };
