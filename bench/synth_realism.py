@@ -36,6 +36,12 @@ sample's). Two tables:
 - the holder's lower edge in camera 1, frame 0: at eight columns away from the fly, the first
   row of 8 below grey 12 (median of 7 columns). (In camera 5 the sample's holder is too dark,
   grey ~18, for this.)
+- along the tarsi: frames 0-14, every camera, each tarsus from tibia_tarsus to tarsus_tip at
+  least 40 px long (DeepFly3D's detections; the visible truth), its middle 80 % sampled once a
+  pixel, the brightest of 5 pixels across it (mean above grey 60: on the tarsus); how far that
+  profile departs from its 15 px running mean (mean absolute, over its mean grey), median over
+  the tarsi: the tarsomeres' joints and the mottle. (The sample's detections, a few px off,
+  add to its figure.)
 """
 import collections
 import pathlib
@@ -306,6 +312,46 @@ def the_holders_edge(sample, synth):
         print(f"    {name:>9}: " + " ".join(f"{holder_edge_row(image, x):3d}" for x in HOLDER_EDGE_COLUMNS))
 
 
+def tarsus_departures(experiment, points, visible_only):
+    """Per tarsus of frames 0-14 (long enough, on the tarsus), the departure of its grey profile
+    from the profile's 15 px running mean, over its mean grey."""
+    joints = collections.defaultdict(dict)
+    for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only):
+        if frame_index < 15:
+            joints[(frame_index, camera)][joint] = np.array((x, y))
+    departures = []
+    for (frame_index, camera), at in joints.items():
+        path = frame(experiment / "images", camera, frame_index)
+        if path is None:
+            continue
+        image = grey(path) * 255.0
+        for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
+            a, b = at.get(f"{leg}_tibia_tarsus"), at.get(f"{leg}_tarsus_tip")
+            if a is None or b is None or np.linalg.norm(b - a) < 40:
+                continue
+            length = np.linalg.norm(b - a)
+            across = np.array((-(b - a)[1], (b - a)[0])) / length
+            t = np.linspace(0.1, 0.9, int(0.8 * length))
+            centre = a + t[:, None] * (b - a)
+            samples = [ndimage.map_coordinates(image, [(centre + k * across)[:, 1], (centre + k * across)[:, 0]],
+                                               order=1) for k in (-2, -1, 0, 1, 2)]
+            profile = np.max(samples, axis=0)
+            if profile.mean() < 60:
+                continue
+            smooth = ndimage.uniform_filter1d(profile, 15)
+            departures.append(np.abs(profile - smooth).mean() / profile.mean())
+    return departures
+
+
+def the_tarsi(sample, synth):
+    real = tarsus_departures(sample, sample / "points2d.csv", visible_only=False)
+    ours = tarsus_departures(synth, synth / "truth" / "points2d.csv", visible_only=True)
+    if real and ours:
+        print()
+        print("along the tarsi, frames 0-14: departure from a 15 px running mean, over the grey, median (tarsi)")
+        print(f"    real {np.median(real):.4f} ({len(real)}) / synthetic {np.median(ours):.4f} ({len(ours)})")
+
+
 def main():
     synth = pathlib.Path(sys.argv[1])
     sample = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "../shared/data/deepfly3d-sample")
@@ -345,6 +391,7 @@ def main():
     the_holder(sample, synth)
     the_coxae(sample, synth)
     the_holders_edge(sample, synth)
+    the_tarsi(sample, synth)
 
 
 if __name__ == "__main__":

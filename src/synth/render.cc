@@ -60,14 +60,16 @@ struct CamCapsule {
 };
 
 // A tarsus's grey relative to its own at `along` (0 at its base, 1 at its tip): the joints
-// between its five tarsomeres are darker; the first, the basitarsus, is nearly as long as the
-// other four together.
+// between its five tarsomeres are a little darker; the first, the basitarsus, is nearly as long
+// as the other four together. (Along the sample's tarsi the grey departs from a 15 px running
+// mean by 2.9 % of it, bench/synth_realism.py; by 2.8 % with these joints, 1.9 % without, 6.5 %
+// with joints 0.45 darker.)
 double TarsomereJoints(double along) {
   constexpr std::array<double, 4> kJoints = {0.42, 0.62, 0.76, 0.88};
   double nearest = std::numeric_limits<double>::infinity();  // the distance to the nearest joint
   for (const double joint : kJoints) nearest = std::min(nearest, std::abs(along - joint));
   const double u = nearest / 0.022;
-  return 1.0 - 0.45 * std::exp(-u * u);
+  return 1.0 - 0.15 * std::exp(-u * u);
 }
 
 // Nearest t > 0 with |inverse (t d - c)| = 1, or -1. (Always inlined, as HitAt below: called per
