@@ -303,19 +303,21 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   const auto on_head = [&](const Eigen::Vector3d& p) { return OnHead(pose, s, p); };
   // The head: short from front to back, as tall as it is wide, and as wide as the thorax with its
   // eyes, which cover most of its sides and bulge out at its upper corners, level with the top of
-  // the thorax (the sample's front and oblique views).
-  const Ellipsoid head_shape{on_head({0.18, 0.0, 0.02}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
+  // the thorax (the sample's front and oblique views). It reaches up to the holder, as the
+  // sample's does (no black gap between them in the side views; in the front view the holder's
+  // edge cuts the head's top flat), the antennae half way down its front.
+  const Ellipsoid head_shape{on_head({0.18, 0.0, 0.07}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
                              0.60};
   g.ellipsoids.push_back(head_shape);
   // The proboscis, folded under the head: a small blunt lobe below its front, pointing down and
   // forward, most of it tucked in (the sample's side views show a little of it below the eyes,
   // the front view below the face; no knob as wide as the face).
-  g.ellipsoids.push_back({on_head({0.29, 0.0, -0.31}),
+  g.ellipsoids.push_back({on_head({0.29, 0.0, -0.26}),
                           head * Rotation(Eigen::Vector3d::UnitY(), 35.0) * diagonal(0.12, 0.08, 0.075),
                           Part::kHead, 0.58});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
-        {on_head({0.17, 0.25 * y, 0.09}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
+        {on_head({0.17, 0.25 * y, 0.14}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
     g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.022 * s, Part::kAntenna, 0.60});
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
