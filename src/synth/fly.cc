@@ -29,6 +29,9 @@ constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 // The front legs' coxae are paler still: the sample's brightest parts (around them grey 171 of
 // 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae").
 constexpr double kFrontCoxaAlbedo = 0.72;
+// And thicker: broad lobes under the head (the sample's side views: ~50 px across, the others'
+// ~30), proximal and distal radii as kRadii's.
+constexpr std::array<double, 2> kFrontCoxaRadii = {0.10, 0.085};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
@@ -351,6 +354,10 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     };
     for (int seg = 0; seg < 4; ++seg) {
       const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];
+      if (seg == 0 && l % 3 == 0) {
+        add(from, to, kFrontCoxaRadii[0], kFrontCoxaRadii[1], seg);
+        continue;
+      }
       if (seg != 1) {
         add(from, to, kRadii[seg], kDistalRadii[seg], seg);
         continue;
