@@ -166,11 +166,18 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   };
   std::vector<Highlight> highlights;
   cv::RNG lights(0x5eed + 7919 * static_cast<std::uint64_t>(camera.id));
+  double total = 0.0;  // their lengths, together
   for (int count = 1 + lights.uniform(0, 3), k = 0; k < count; ++k) {
     highlights.push_back({lights.uniform(0.0, static_cast<double>(width)), lights.uniform(80.0, 300.0),
                           lights.uniform(8.0, 60.0), lights.uniform(4.0, 28.0), lights.uniform(-0.25, 0.25),
                           lights.uniform(0.5, 1.3)});
+    total += 2.0 * highlights.back().half_length;
   }
+  // No more of them than the sample's cameras show: together at most kMostLit long (the sample's
+  // camera 6 shows one short highlight; drawn freely, this rig's lights gave it three, 1,430 px).
+  constexpr double kMostLit = 800.0;  // px
+  if (total > kMostLit)
+    for (Highlight& h : highlights) h.half_length *= kMostLit / total;
   const int lowest = static_cast<int>(std::ceil(*std::max_element(edge.begin(), edge.end())));
   for (int y = 0; y < std::min(height, lowest); ++y) {
     float* row = shade.ptr<float>(y);
