@@ -26,7 +26,7 @@ sample's). Two tables:
   its upper outline to its lower; the median of each step over the columns; and the abdomen's
   dark bands along the back: over the abdomen's columns, the grey a fifth of the way down each
   run, less its running median over 31 columns, its 10-90 % spread over the median grey
-  (median over the frames);
+  (median over the frames), and the same half and four fifths of the way down;
 - the holder: its rows 4-34 (above the fly in every camera), frame 0: mean grey, the share of
   saturated pixels, and its texture at 3-13 px (the mean absolute difference of a 3 px and a
   13 px box blur: the cracks and streaks in the lights' highlights);
@@ -207,12 +207,14 @@ def back_to_belly(images, camera):
     return np.median(np.array(profiles), axis=0) if profiles else None
 
 
-def band_contrast(images, camera):
-    """The abdomen's bands along its back: detrended 10-90 % spread over the median grey, or None."""
+def band_contrast(images, camera, depth=0.2):
+    """The abdomen's bands `depth` of the way from its upper outline to its lower (0.2: along its
+    back): detrended 10-90 % spread over the median grey, or None."""
     spreads = []
     for image, runs in body_runs(images, camera, ABDOMEN_COLUMNS[camera]):
-        v = np.array([np.median(image[start + (end - start) // 5 - 2:start + (end - start) // 5 + 3, x])
-                      for x, (start, end) in zip(ABDOMEN_COLUMNS[camera], runs) if start is not None])
+        at = [(start + int(depth * (end - start)), x)
+              for x, (start, end) in zip(ABDOMEN_COLUMNS[camera], runs) if start is not None]
+        v = np.array([np.median(image[y - 2:y + 3, x]) for y, x in at])
         if len(v) <= 20:
             continue
         trend = np.array([np.median(v[max(0, i - 15):i + 16]) for i in range(len(v))])
@@ -228,11 +230,14 @@ def the_body_from_back_to_belly(sample, synth):
             profile = back_to_belly(d / "images", camera)
             if profile is not None:
                 print(f"    camera {camera} {name:>9}: " + " ".join(f"{v:3.0f}" for v in profile))
-    print("  the abdomen's bands along the back, spread over grey, real / synthetic:")
+    print("  the abdomen's bands a fifth, half and four fifths of the way down (0.2: along the back),")
+    print("  spread over grey, real / synthetic:")
     for camera in ABDOMEN_COLUMNS:
-        a, b = (band_contrast(d / "images", camera) for d in (sample, synth))
-        if a is not None and b is not None:
-            print(f"    camera {camera}: {a:.2f} / {b:.2f}")
+        cells = []
+        for depth in (0.2, 0.5, 0.8):
+            a, b = (band_contrast(d / "images", camera, depth) for d in (sample, synth))
+            cells.append(f"{a:.2f} / {b:.2f}" if a is not None and b is not None else "-")
+        print(f"    camera {camera}: " + ", ".join(cells))
 
 
 def holder_band(image):

@@ -179,11 +179,12 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
   if (ce.part == Part::kAbdomen) {
     // A segment: a dark tergite band near its back edge (unit x = +1 is its front), broad and
     // soft-edged, across the back and down the sides as wide as on the back (the sample's bands
-    // do not narrow to wedges), ending over a short distance above the belly; the stripe
-    // keypoints lie on it. Along the back the bands spread the grey by 0.33-0.40 of it, as the
-    // sample's do (0.30-0.40; bench/synth_realism.py).
+    // do not narrow to wedges), fading from a little above the sides' middle to well below it; the
+    // stripe keypoints lie on it. Along the back the bands spread the grey by 0.33-0.40 of it, as
+    // the sample's do (0.30-0.40), and half way down by 0.26-0.35 (0.22-0.49; fading from lower
+    // down, as before, 0.39-0.42; bench/synth_realism.py).
     const double core = std::clamp(1.0 - std::abs(unit.x() + 0.3) / 0.28, 0.0, 1.0);
-    const double side = std::clamp((unit.dot(up_local) + 0.45) / 0.35, 0.0, 1.0);
+    const double side = std::clamp((unit.dot(up_local) + 0.45) / 0.6, 0.0, 1.0);
     const double dorsal = side * side * (3.0 - 2.0 * side);
     albedo *= 1.0 - 0.31 * dorsal * core * core * (3.0 - 2.0 * core);
   }
