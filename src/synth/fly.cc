@@ -293,6 +293,26 @@ std::vector<std::pair<std::string, Eigen::Vector3d>> FlyModel::Keypoints(const F
   return points;
 }
 
+// The arista: the feathery bristle on each antenna's last segment, from `base` along `along`
+// for `length`, with short branches to either side in the plane of `along` and `across`,
+// leaning towards its tip (the sample's oblique views show it as a fine fan ahead of the face).
+void AddArista(const Eigen::Vector3d& base, const Eigen::Vector3d& along, const Eigen::Vector3d& across,
+               double length, std::vector<Capsule>* bristles) {
+  constexpr int kBranches = 12;
+  const double radius = 0.012 * length;
+  bristles->push_back({base, base + length * along, radius, Part::kBristle, 0.30, 0.6, 0.5});
+  for (int k = 0; k < kBranches; ++k) {
+    // Unevenly spaced, of uneven lengths, as hairs are (a fixed pattern).
+    const double jitter = std::sin(7.31 * k) * 0.5;
+    const double at = (0.2 + 0.75 * (k + 0.4 * jitter) / (kBranches - 1.0)) * length;
+    const double side = k % 2 == 0 ? 1.0 : -1.0;
+    const Eigen::Vector3d from = base + at * along;
+    const Eigen::Vector3d to =
+        from + (0.14 + 0.05 * jitter) * length * (0.8 * along + side * across).normalized();
+    bristles->push_back({from, to, 0.7 * radius, Part::kBristle, 0.30, 0.5, 0.5});
+  }
+}
+
 FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   FlyGeometry g;
   const double s = dimensions_.scale;
@@ -321,7 +341,11 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
         {on_head({0.17, 0.25 * y, 0.14}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.022 * s, Part::kAntenna, 0.60});
+    // The antenna's last segment, a blunt bulb about as grey as the head (thinner and paler, it
+    // stood out as a white peg), and its arista.
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.036 * s, Part::kAntenna, 0.50});
+    AddArista(on_head(AntennaTip(y)), head * Eigen::Vector3d(0.9, 0.3 * y, 0.25).normalized(),
+              head * Eigen::Vector3d(-0.25, 0.0, 0.9).normalized(), 0.30 * s, &g.bristles);
   }
   const std::vector<Ellipsoid> abdomen = Abdomen(pose, s);
   g.ellipsoids.insert(g.ellipsoids.end(), abdomen.begin(), abdomen.end());
