@@ -38,9 +38,13 @@ int HolderEdgeRow(const cv::Mat& image, int column) {
   return image.rows;
 }
 // The same from the holder's geometry (to the side cameras the holder is nearly black): the
-// first row wholly below its edge, past the bright line along it.
+// first row wholly below its edge.
 int HolderEdgeRow(const CameraRenderer& renderer, int column) {
-  return static_cast<int>(std::ceil(renderer.Holder().edge.at(column))) + 2;
+  return static_cast<int>(std::ceil(renderer.Holder().edge.at(column)));
+}
+// And the first past the bright line along the edge.
+int FirstRowBelowHolder(const CameraRenderer& renderer, int column) {
+  return HolderEdgeRow(renderer, column) + 2;
 }
 
 double Median(std::vector<double> v) {
@@ -311,7 +315,7 @@ TEST(SynthHolder, MirrorsTheFlyAboveIt) {
   const cv::Mat with = render(fly.Geometry(StandingPose())), without = render(FlyGeometry{});
   const int over = static_cast<int>(camera.Project(empty.holder_edge).x());
   const auto band = [&](const cv::Mat& image, int x0) {  // 20 rows above the edge, 40 columns
-    const int edge = HolderEdgeRow(renderer, x0 + 20) - 2;
+    const int edge = HolderEdgeRow(renderer, x0 + 20);
     return cv::mean(image(cv::Rect(x0, edge - 25, 40, 20)))[0];
   };
   EXPECT_GT(band(with, over - 20), band(without, over - 20) + 30.0) << "over the fly";
@@ -428,7 +432,7 @@ TEST(SynthBall, ItsOutlineFadesIntoTheBlack) {
   const cv::Mat image = renderer.Render(scene.fly, 0, &buffers).image;
   std::vector<double> share;
   for (int x = 100; x < image.cols - 100; x += 5) {
-    int y = HolderEdgeRow(renderer, x);
+    int y = FirstRowBelowHolder(renderer, x);
     while (y < image.rows && image.at<unsigned char>(y, x) == 0) ++y;
     if (y + 12 >= image.rows) continue;
     int step = 0;
@@ -472,7 +476,7 @@ TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   const auto grey = [&](int x, int y) { return static_cast<int>(image.at<unsigned char>(y, x)); };
   std::vector<double> before, steepest;
   for (int x = 150; x < image.cols - 210; x += 5) {
-    const int below_holder = HolderEdgeRow(renderer, x);
+    const int below_holder = FirstRowBelowHolder(renderer, x);
     int y = below_holder;
     while (y < image.rows && grey(x, y) < 25) ++y;
     if (y < below_holder + 3) continue;  // no black between: the body touches the holder
