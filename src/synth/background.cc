@@ -24,18 +24,19 @@ double FrontPart(double ahead, const Scene& scene, double lead) {
   return t * t * (3.0 - 2.0 * t);
 }
 
-// How far the holder's rim is lifted above its plane (units, negative: below) there, as that
-// camera makes it out: climbing behind the thorax and again ahead of the face, where the front
-// part comes down as low as the eyes. (The sample's side views: rows 61-125 over the abdomen,
-// the thorax's top at ~120, 204 just ahead of the face, climbing to 146 at the image's edge.)
-constexpr double kBack = 1.1;  // the climb behind the thorax starts this far behind the edge (units)
-
+// How far that camera makes out the rim climbing away behind the thorax, over the abdomen
+// (units), levelling off.
 double ClimbBehind(double ahead) {
+  constexpr double kBack = 1.1;          // the climb starts this far behind the edge (units)
   constexpr double kClimbBehind = 0.25;  // units up per unit behind, at first
   constexpr double kHighest = 0.45;      // and no higher than this (units)
   return kHighest * (1.0 - std::exp(-kClimbBehind / kHighest * std::max(0.0, -kBack - ahead)));
 }
 
+// How far the holder's rim is lifted above its plane (units, negative: below) there, as that
+// camera makes it out: climbing behind the thorax and again ahead of the face, where the front
+// part comes down as low as the eyes. (The sample's side views: rows 61-125 over the abdomen,
+// the thorax's top at ~120, 204 just ahead of the face, climbing to 146 at the image's edge.)
 double SideProfile(double ahead, const Scene& scene) {
   constexpr double kClimbAhead = 0.17;  // units up per unit ahead of the face
   return ClimbBehind(ahead) + kClimbAhead * std::max(0.0, ahead - scene.holder_face) -
@@ -71,6 +72,7 @@ HolderEdge HolderEdgeRows(const Camera& camera, const Scene& scene, const Eigen:
     // The front part's own grey spans the columns where its rim comes down, whose steep drop the
     // plate's bright rim would otherwise outline.
     const double front = side * FrontPart(ahead, scene, kLip);
+    // Where the rim has climbed 0.25 units away from the fly, it mirrors as little of it.
     const double away = side * std::min(1.0, ClimbBehind(ahead) / 0.25);
     curve.emplace_back(q.x(), q.y(), front, 1.0 - 0.8 * std::max(front, away));
   }

@@ -29,8 +29,8 @@ constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 // The front legs' coxae are paler still: the sample's brightest parts (around them grey 171 of
 // 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae").
 constexpr double kFrontCoxaAlbedo = 0.72;
-// And thicker: broad lobes under the head (the sample's side views: ~50 px across, the others'
-// ~30), proximal and distal radii as kRadii's.
+// And thicker: broad lobes under the head (in the sample's side views ~50 px across, by eye; at
+// the other coxae's radii ~30), proximal and distal radii as kRadii's.
 constexpr std::array<double, 2> kFrontCoxaRadii = {0.10, 0.085};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
