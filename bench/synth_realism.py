@@ -259,19 +259,24 @@ def the_holder(sample, synth):
         print(f"    camera {camera}: {m0:5.1f} / {m1:<5.1f} {s0:.3f} / {s1:.3f} {t0:4.2f} / {t1:.2f}")
 
 
+def images_and_joints(experiment, points, visible_only, frames):
+    """Per camera's image of frames 0..frames-1 that exists: the image (255 levels) and its
+    joints' positions by name."""
+    joints = collections.defaultdict(dict)
+    for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only):
+        if frame_index < frames:
+            joints[(frame_index, camera)][joint] = np.array((x, y))
+    for (frame_index, camera), at in joints.items():
+        path = frame(experiment / "images", camera, frame_index)
+        if path is not None:
+            yield grey(path) * 255.0, at
+
+
 def coxa_brightness(experiment, points):
     """Per pair of legs (F, M, H), the 95th percentiles of the grey (255 levels) in 25 px boxes
     around the coxae's middles, frames 0-7."""
-    joints = collections.defaultdict(dict)
-    for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only=False):
-        if frame_index < 8:
-            joints[(frame_index, camera)][joint] = np.array((x, y))
     found = collections.defaultdict(list)
-    for (frame_index, camera), at in joints.items():
-        path = frame(experiment / "images", camera, frame_index)
-        if path is None:
-            continue
-        image = grey(path) * 255.0
+    for image, at in images_and_joints(experiment, points, False, 8):
         for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
             if f"{leg}_body_coxa" in at and f"{leg}_coxa_femur" in at:
                 x, y = ((at[f"{leg}_body_coxa"] + at[f"{leg}_coxa_femur"]) / 2).astype(int)
@@ -320,16 +325,8 @@ def the_holders_edge(sample, synth):
 def tarsus_departures(experiment, points, visible_only):
     """Per tarsus of frames 0-14 (long enough, on the tarsus), the departure of its grey profile
     from the profile's 15 px running mean, over its mean grey."""
-    joints = collections.defaultdict(dict)
-    for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only):
-        if frame_index < 15:
-            joints[(frame_index, camera)][joint] = np.array((x, y))
     departures = []
-    for (frame_index, camera), at in joints.items():
-        path = frame(experiment / "images", camera, frame_index)
-        if path is None:
-            continue
-        image = grey(path) * 255.0
+    for image, at in images_and_joints(experiment, points, visible_only, 15):
         for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
             a, b = at.get(f"{leg}_tibia_tarsus"), at.get(f"{leg}_tarsus_tip")
             if a is None or b is None or np.linalg.norm(b - a) < 40:
