@@ -156,10 +156,11 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
   const HolderEdge holder_edge = HolderEdgeRows(camera, scene, towards_camera, side);
   const std::vector<double>& edge = holder_edge.rows;
   // The rig's lights mirrored in the glossy plate: one to three long bright bands along the
-  // edge, tilted to it, each tapering to its ends, flat and saturating at its core with a crisp
-  // rim, and broken up by the cracks of the glue film it lies on, which shows as a mottled strip
-  // on either side of it, as in the sample's oblique views; where they lie is the camera's (the
-  // lights do not move).
+  // edge, tilted to it, each tapering to its rounded ends, flat and saturating at its core with a
+  // crisp rim on the side towards the edge and feathered into streaks on the other, and broken up
+  // by the cracks of the glue film it lies on, which shows as a mottled strip on either side of
+  // it, as in the sample's oblique views; where they lie is the camera's (the lights do not
+  // move).
   struct Highlight {
     double centre, half_length;  // columns
     double height, thickness;    // rows above the edge; half-thickness at the middle
@@ -195,9 +196,17 @@ HolderView DrawBackground(const Camera& camera, const Scene& scene, cv::Mat& sha
         if (std::abs(along) >= 1.0) continue;
         const double taper = 1.0 - along * along;
         const double offset = above_edge - h.height - h.slope * (x - h.centre);
-        const double across = offset / (h.thickness * taper + 0.5);
+        const double across = offset / (h.thickness * std::sqrt(taper) + 0.5);
         const double across2 = across * across;
-        highlight += h.peak * taper * std::exp(-across2 * std::abs(across));
+        // Crisp on its side towards the edge, feathered on the other into streaks along it.
+        const double profile =
+            across <= 0.0
+                ? std::exp(-across2 * std::abs(across))
+                : std::exp(-1.2 * across) *
+                      (0.3 +
+                       0.7 * std::pow(ValueNoise(Eigen::Vector3d(x / 70.0, offset / 1.4, 21.0 + camera.id)),
+                                      1.5));
+        highlight += h.peak * taper * profile;
         const double f = taper * std::exp(-across2 * (1.0 / 5.0));
         if (f > film) film = f, level = offset;
       }
