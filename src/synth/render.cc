@@ -188,7 +188,13 @@ double ShadeEllipsoid(const Camera& camera, const Eigen::Matrix3d& rotation, con
     const double dorsal = side * side * (3.0 - 2.0 * side);
     albedo *= 1.0 - 0.31 * dorsal * core * core * (3.0 - 2.0 * core);
   }
-  if (ce.part == Part::kThorax) albedo *= PleuralPlates(unit);
+  if (ce.part == Part::kThorax) {
+    // Its front, where the head meets it, paler (up to 1.25 times from half way to its front),
+    // as the sample's, whose side views show no darker band between them.
+    albedo *= PleuralPlates(unit);
+    const double front = std::clamp((unit.x() - 0.5) / 0.4, 0.0, 1.0);
+    albedo *= 1.0 + 0.25 * front * front * (3.0 - 2.0 * front);
+  }
   const Eigen::Vector3d world = rotation.transpose() * (hit.t * hit.d - camera.translation);
   // The cuticle's hair, and the compound eye's facets: a finer, fainter mottle (the recordings
   // show the eyes smooth).

@@ -460,6 +460,28 @@ struct StandingFlyFromTheSide {
   cv::Mat image;
 };
 
+TEST(SynthRender, TheThoraxIsAsPaleAsTheEyeWhereTheyMeet) {
+  // The sample's side views show the head merging into the thorax under the holder: no darker
+  // band between them (camera 1: 130-133 on the thorax's front, 136-142 on the head). Here,
+  // camera 1 without noise, from the eye's middle back across its rim onto the thorax's front:
+  // nowhere below 0.79 of the eye's middle (0.81: 110 of 135; with the thorax's front as dark as
+  // the rest of it, 0.76, 103).
+  const StandingFlyFromTheSide view;
+  const Eigen::Vector3d at_camera = view.camera.Center();
+  const Ellipsoid* eye = nullptr;  // the one facing the camera
+  for (const Ellipsoid& e : view.scene.fly.ellipsoids)
+    if (e.part == Part::kEye && (!eye || (e.centre - at_camera).norm() < (eye->centre - at_camera).norm()))
+      eye = &e;
+  ASSERT_NE(eye, nullptr);
+  const auto grey = [&](double t) {  // t: 0 the eye's middle, 1 its back rim
+    const Eigen::Vector2d p = view.camera.Project(eye->centre - t * eye->axes.col(0));
+    return cv::mean(view.image(cv::Rect(static_cast<int>(p.x()) - 1, static_cast<int>(p.y()) - 2, 3, 5)))[0];
+  };
+  double lowest = 255.0;
+  for (double t = 0.7; t <= 1.31; t += 0.05) lowest = std::min(lowest, grey(t));
+  EXPECT_GT(lowest, 0.79 * grey(0.0));
+}
+
 TEST(SynthRender, TheSideViewsUpperOutlineRisesFromBlackAtItsEdge) {
   // The sample's side cameras see the fly's upper outline as a translucent body under sharp optics:
   // black right up to the edge, then a steep rise and a ramp of a few pixels (its median profile in
