@@ -367,23 +367,21 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, 1.5, &g.bristles);
   const auto legs = LegJoints(pose);
   for (std::size_t l = 0; l < legs.size(); ++l) {
+    const bool front = l % 3 == 0;  // legs in kLegNames' order: RF RM RH LF LM LH
     // A capsule of limb l from its thick end a (radius r_a) to b (radius r_b).
     const auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r_a, double r_b,
                          int seg) {
       // The coxae, thick and pale against the thorax, let more of it show through.
-      const bool front = l % 3 == 0;  // legs in kLegNames' order: RF RM RH LF LM LH
       const double albedo = seg == 0 && front ? kFrontCoxaAlbedo : kLegAlbedo[seg];
       g.capsules.push_back({a, b, r_a * s, Part::kLeg, albedo, seg == 0 ? 0.85 : 1.0, r_b / r_a,
                             static_cast<int>(l), seg == 3});
     };
     for (int seg = 0; seg < 4; ++seg) {
       const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];
-      if (seg == 0 && l % 3 == 0) {
-        add(from, to, kFrontCoxaRadii[0], kFrontCoxaRadii[1], seg);
-        continue;
-      }
       if (seg != 1) {
-        add(from, to, kRadii[seg], kDistalRadii[seg], seg);
+        const bool front_coxa = seg == 0 && front;
+        add(from, to, front_coxa ? kFrontCoxaRadii[0] : kRadii[seg],
+            front_coxa ? kFrontCoxaRadii[1] : kDistalRadii[seg], seg);
         continue;
       }
       // The femur is a club: it swells from the trochanter to its thickest a third of the way

@@ -284,6 +284,30 @@ TEST_F(SynthOutline, HairHidesBehindWhatIsNearer) {
   EXPECT_EQ(cv::countNonZero(change), 0);
 }
 
+TEST_F(SynthOutline, TheHoldersReflectionLiesBehindTheFlyNotOverIt) {
+  // Camera 1, where the holder mirrors the fly: a ball drawn over the holder, above its edge, and
+  // a second, larger, as far below the edge, whose reflection falls where the first is. The first
+  // ball's middle is as grey with the second as without it (132; the reflection shows only where
+  // the fly is not: added over the fly, it made it 174), while beside it, over the holder, the
+  // reflection shows (29 without the second ball, 64 with it).
+  scene_ = MakeScene(FlyGeometry{}, FlyModel(1), AnimalFrame(Fly().rig));
+  scene_.ball_radius = 0.0;
+  const Eigen::Vector3d above = scene_.holder_edge + 0.4 * scene_.up;
+  const Eigen::Vector3d below = scene_.holder_edge - 0.4 * scene_.up;
+  const Eigen::Vector2d middle = camera_.Project(above);
+  const auto grey = [&](const cv::Mat& image) {
+    return cv::mean(
+        image(cv::Rect(static_cast<int>(middle.x()) - 2, static_cast<int>(middle.y()) - 2, 5, 5)))[0];
+  };
+  const View alone = Render({Ball(above, 0.15)}), both = Render({Ball(above, 0.15), Ball(below, 0.35)});
+  ASSERT_GT(grey(alone.image), 60.0);
+  EXPECT_NEAR(grey(both.image), grey(alone.image), 0.5);
+  const Eigen::Vector3d across = (below - above).cross(towards_camera_).normalized();
+  const Eigen::Vector2d beside = camera_.Project(above + 0.27 * across);
+  const cv::Rect holder(static_cast<int>(beside.x()) - 2, static_cast<int>(beside.y()) - 2, 5, 5);
+  EXPECT_GT(cv::mean(both.image(holder))[0], cv::mean(alone.image(holder))[0] + 10.0);
+}
+
 TEST_F(SynthOutline, TheEyeFadesIntoTheHead) {
   // A compound eye bulging from the head shows no outline: at its rim it fades into the head
   // behind it over most of its face, where another part of the body keeps its face opaque.

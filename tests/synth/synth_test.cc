@@ -134,7 +134,7 @@ TEST_F(SynthExperiment, VisibleJointsLandOnBrightLimbPixels) {
 
 TEST_F(SynthExperiment, TheHolderShinesToTheObliqueAndFrontCamerasOnly) {
   // In the sample the holder above the fly is grey 0.4-0.56 to cameras 0, 2, 3, 4 and 6 and
-  // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0; here 0.17 and 0.16, before
+  // 0.08-0.2 to the side cameras 1 and 5 (top 40 rows of frame 0; here 0.18 and 0.16, before
   // the side cameras' plate was darkened 0.23 and 0.22).
   // The lights' highlights in it saturate the sensor in the oblique and front cameras: in the
   // sample 4.0 % of their top 120 rows, against 0.14 % in the side cameras.
