@@ -207,19 +207,20 @@ def back_to_belly(images, camera):
     return np.median(np.array(profiles), axis=0) if profiles else None
 
 
-def band_contrast(images, camera, depth=0.2):
-    """The abdomen's bands `depth` of the way from its upper outline to its lower (0.2: along its
-    back): detrended 10-90 % spread over the median grey, or None."""
-    spreads = []
+def band_contrast(images, camera, depths):
+    """The abdomen's bands at each of `depths` of the way from its upper outline to its lower (0.2:
+    along its back): detrended 10-90 % spread over the median grey, or None; the frames read once."""
+    spreads = {depth: [] for depth in depths}
     for image, runs in body_runs(images, camera, ABDOMEN_COLUMNS[camera]):
-        at = [(start + int(depth * (end - start)), x)
-              for x, (start, end) in zip(ABDOMEN_COLUMNS[camera], runs) if start is not None]
-        v = np.array([np.median(image[y - 2:y + 3, x]) for y, x in at])
-        if len(v) <= 20:
-            continue
-        trend = np.array([np.median(v[max(0, i - 15):i + 16]) for i in range(len(v))])
-        spreads.append((np.percentile(v - trend, 90) - np.percentile(v - trend, 10)) / np.median(v))
-    return float(np.median(spreads)) if spreads else None
+        for depth in depths:
+            at = [(start + int(depth * (end - start)), x)
+                  for x, (start, end) in zip(ABDOMEN_COLUMNS[camera], runs) if start is not None]
+            v = np.array([np.median(image[y - 2:y + 3, x]) for y, x in at])
+            if len(v) <= 20:
+                continue
+            trend = np.array([np.median(v[max(0, i - 15):i + 16]) for i in range(len(v))])
+            spreads[depth].append((np.percentile(v - trend, 90) - np.percentile(v - trend, 10)) / np.median(v))
+    return [float(np.median(spreads[depth])) if spreads[depth] else None for depth in depths]
 
 
 def the_body_from_back_to_belly(sample, synth):
@@ -233,10 +234,8 @@ def the_body_from_back_to_belly(sample, synth):
     print("  the abdomen's bands a fifth, half and four fifths of the way down (0.2: along the back),")
     print("  spread over grey, real / synthetic:")
     for camera in ABDOMEN_COLUMNS:
-        cells = []
-        for depth in (0.2, 0.5, 0.8):
-            a, b = (band_contrast(d / "images", camera, depth) for d in (sample, synth))
-            cells.append(f"{a:.2f} / {b:.2f}" if a is not None and b is not None else "-")
+        real, ours = (band_contrast(d / "images", camera, (0.2, 0.5, 0.8)) for d in (sample, synth))
+        cells = [f"{a:.2f} / {b:.2f}" if a is not None and b is not None else "-" for a, b in zip(real, ours)]
         print(f"    camera {camera}: " + ", ".join(cells))
 
 
@@ -329,9 +328,11 @@ def tarsus_departures(experiment, points, visible_only):
     for image, at in images_and_joints(experiment, points, visible_only, 15):
         for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
             a, b = at.get(f"{leg}_tibia_tarsus"), at.get(f"{leg}_tarsus_tip")
-            if a is None or b is None or np.linalg.norm(b - a) < 40:
+            if a is None or b is None:
                 continue
             length = np.linalg.norm(b - a)
+            if length < 40:
+                continue
             across = np.array((-(b - a)[1], (b - a)[0])) / length
             t = np.linspace(0.1, 0.9, int(0.8 * length))
             centre = a + t[:, None] * (b - a)
