@@ -27,11 +27,13 @@ constexpr double kFemurThickest = 0.068;
 // tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 // The front legs' coxae are paler still: the sample's brightest parts (around them grey 171 of
-// 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae").
-constexpr double kFrontCoxaAlbedo = 0.72;
-// And thicker: broad lobes under the head (in the sample's side views ~50 px across, by eye; at
-// the other coxae's radii ~30), proximal and distal radii as kRadii's.
-constexpr std::array<double, 2> kFrontCoxaRadii = {0.10, 0.085};
+// 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae"; ours 170 and 150).
+constexpr double kFrontCoxaAlbedo = 0.76;
+// And thicker: broad lobes under the head, narrowing to the trochanter (in the sample's side
+// views ~50 px across at the body, by eye; at the other coxae's radii ~30), proximal and distal
+// radii as kRadii's. Drawn as lobes (Capsule::lobe), they round off from their middles: as the
+// thin segments are drawn, flat to near their outlines, they read as pale slabs.
+constexpr std::array<double, 2> kFrontCoxaRadii = {0.115, 0.065};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();
@@ -374,7 +376,7 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
       // The coxae, thick and pale against the thorax, let more of it show through.
       const double albedo = seg == 0 && front ? kFrontCoxaAlbedo : kLegAlbedo[seg];
       g.capsules.push_back({a, b, r_a * s, Part::kLeg, albedo, seg == 0 ? 0.85 : 1.0, r_b / r_a,
-                            static_cast<int>(l), seg == 3});
+                            static_cast<int>(l), seg == 3, seg == 0 && front});
     };
     for (int seg = 0; seg < 4; ++seg) {
       const Eigen::Vector3d &from = legs[l][seg], &to = legs[l][seg + 1];

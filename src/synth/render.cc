@@ -57,6 +57,7 @@ struct CamCapsule {
   double opacity;
   int limb;
   bool tarsomeres = false;
+  bool lobe = false;
 };
 
 // A tarsus's grey relative to its own at `along` (0 at its base, 1 at its tip): the joints
@@ -105,8 +106,8 @@ CamEllipsoid InCamera(const Camera& camera, const Eigen::Matrix3d& rotation, con
 }
 
 CamCapsule InCamera(const Camera& camera, const Capsule& c) {
-  return {RayCapsule(camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.radius * c.taper),
-          c.albedo, c.opacity, c.limb, c.tarsomeres};
+  const RayCapsule shape(camera.WorldToCamera(c.a), camera.WorldToCamera(c.b), c.radius, c.radius * c.taper);
+  return {shape, c.albedo, c.opacity, c.limb, c.tarsomeres, c.lobe};
 }
 
 cv::Rect EllipsoidFootprint(const Camera& camera, const CamEllipsoid& ce) {
@@ -422,9 +423,12 @@ void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const Limb
         const double t = capsule.shape.Intersect(unit_d, &normal);
         const double z = t * unit_d.z();
         if (t <= 0.0 || !(z < depth.at<float>(y, x))) return;
+        // A lobe rounds off from its middle: |cos|^2, 1 - (distance from the axis / radius)^2.
         const double facing = std::abs(normal.dot(unit_d));
+        const double rounding = capsule.lobe ? facing * facing : facing;
         const double opacity =
-            capsule.opacity * std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * 1.4 * facing);
+            capsule.opacity *
+            std::min(1.0, kLegRimOpacity + (1.0 - kLegRimOpacity) * (capsule.lobe ? 1.0 : 1.4) * rounding);
         cv::Vec3f& limb = b.limb.at<cv::Vec3f>(y, x);
         if (limb[0] <= 0.0f) touched.push_back(y * depth.cols + x);
         if (opacity > limb[0]) {
@@ -438,7 +442,7 @@ void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const Limb
             hair *= TarsomereJoints(from_base.dot(axis) / axis.squaredNorm());
           }
           limb[0] = static_cast<float>(opacity);
-          limb[1] = static_cast<float>(capsule.albedo * (0.62 + 0.38 * facing) * hair);
+          limb[1] = static_cast<float>(capsule.albedo * (0.62 + 0.38 * rounding) * hair);
         }
         limb[2] = std::min(limb[2], static_cast<float>(z));
       });

@@ -567,7 +567,7 @@ TEST(SynthRender, TheFrontCoxaeAreTheBrightestOfTheLegs) {
   // grey in a 25 px box around a coxa's middle: 171 of 255 for the front legs, 149 for the middle
   // and hind ones; bench/synth_realism.py). A standing fly from the side (camera 1, its right
   // side): the box around the right front coxa is at least 25 levels brighter than the one
-  // around the right middle coxa (183 and 145 here; 156 and 145 with the front coxae as pale as
+  // around the right middle coxa (186 and 145 here; 156 and 145 with the front coxae as pale as
   // the others, as before).
   const StandingFlyFromTheSide view;
   const BodyFrame body = AnimalFrame(Fly().rig);
@@ -725,6 +725,37 @@ TEST_F(SynthLimb, ATarsusShowsItsTarsomeres) {
   for (const auto& [joint, middle] : {std::pair(0.42, 0.52), std::pair(0.62, 0.69)}) {
     EXPECT_LT(grey(segmented, joint), 0.87 * grey(segmented, middle)) << "joint at " << joint;
     EXPECT_GT(grey(plain, joint), 0.9 * grey(plain, middle)) << "no joint at " << joint;
+  }
+}
+
+TEST_F(SynthLimb, ALobeRoundsOffFromItsMiddle) {
+  // A front coxa, drawn as a lobe, dims gradually from its axis: at 0.6 of its projected radius
+  // from it the grey is 0.62 of the axis's (|cos|^2 = 0.64 there). A thin segment keeps its
+  // grey until near its outline (0.91 there): on a coxa, that read as a flat pale slab.
+  const Eigen::Vector3d a = -0.6 * across_, b = 0.6 * across_;
+  Capsule coxa{a, b, 0.10, Part::kLeg, 0.6};
+  const Eigen::Vector2d pa = camera_.Project(a), pb = camera_.Project(b);
+  const Eigen::Vector2d axis = (pb - pa).normalized(), normal(-axis.y(), axis.x());
+  // The mean grey along the segment's middle fifth at `offset` projected radii from its axis.
+  const auto grey = [&](const cv::Mat& image, double offset) {
+    double sum = 0.0;
+    int n = 0;
+    for (double f = 0.4; f <= 0.6; f += 0.01, ++n) {
+      const Eigen::Vector3d p = a + f * (b - a);
+      const Eigen::Vector2d q = camera_.Project(p) + offset * Pixels(p, coxa.radius) * normal;
+      sum +=
+          image.at<unsigned char>(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x())));
+    }
+    return sum / n;
+  };
+  const cv::Mat plain = Render({coxa});
+  coxa.lobe = true;
+  const cv::Mat lobe = Render({coxa});
+  ASSERT_GT(grey(lobe, 0.0), 100.0);
+  EXPECT_NEAR(grey(lobe, 0.0), grey(plain, 0.0), 3.0) << "as bright on its axis";
+  for (const double side : {-0.6, 0.6}) {
+    EXPECT_LT(grey(lobe, side), 0.75 * grey(lobe, 0.0)) << "side " << side;
+    EXPECT_GT(grey(plain, side), 0.85 * grey(plain, 0.0)) << "side " << side;
   }
 }
 
