@@ -14,7 +14,10 @@ tables, real (DeepFly3D's detections on the sample) against synthetic (the visib
   make this large), and the share of saturated pixels (the lights' highlights);
 - sensor: the image's fine grain (the spread of what a 1 px Gaussian blur removes) over flat
   areas of each grey band, frames 0 and 7 of every camera, noise and fine texture together; and
-  the black background (pixels never above 40 over frames 0-14): mean grey and spread over time.
+  the black background (pixels never above 40 over frames 0-14): mean grey and spread over time;
+  and the noise by grey: over frames 0-14, the spread over time of static pixels (the holder's
+  top 40 rows, the background's 120 columns at either side of rows 150-300) by their mean grey,
+  median per band.
 """
 import collections
 import pathlib
@@ -121,6 +124,29 @@ def black_background(images, camera, frames):
     return stack.mean(axis=0)[pick].mean(), stack.std(axis=0, ddof=1)[pick].mean()
 
 
+NOISE_BANDS = [(0.5, 2), (2, 4), (4, 6), (6, 8), (8, 11), (11, 14), (14, 18), (18, 24), (24, 30), (30, 40),
+               (40, 55), (55, 70), (70, 90), (90, 110), (110, 130), (130, 160), (160, 200)]
+
+
+def noise_by_grey(images, frames):
+    """Per band of NOISE_BANDS, the median spread over `frames` of the static pixels of that mean grey
+    (None: < 300 of them)."""
+    means, spreads = [], []
+    for camera in range(7):
+        stack = np.stack([image(images, camera, f) for f in frames])
+        for rows, columns in ((slice(0, 40), slice(None)), (slice(150, 300), slice(0, 120)),
+                              (slice(150, 300), slice(-120, None))):
+            region = stack[:, rows, columns]
+            means.append(region.mean(axis=0).ravel())
+            spreads.append(region.std(axis=0).ravel())
+    mean, spread = np.concatenate(means), np.concatenate(spreads)
+    medians = []
+    for low, high in NOISE_BANDS:
+        pick = (mean >= low) & (mean < high)
+        medians.append(float(np.median(spread[pick])) if pick.sum() >= 300 else None)
+    return medians
+
+
 def mean_grain(images, frames):
     spreads = [grain(image(images, camera, f)) for camera in range(7) for f in frames]
     return [np.mean([s[b] for s in spreads if s[b] is not None]) if any(s[b] is not None for s in spreads)
@@ -163,6 +189,13 @@ def main():
             a = black_background(sample / "images", camera, range(15))
             b = black_background(synth / "images", camera, synth_frames[:15])
             print(f"{camera:>6} {a[0]:>6.2f}/{b[0]:<6.2f} {a[1]:>6.2f}/{b[1]:<6.2f}")
+        print("noise by grey: spread over frames 0-14 of static pixels (holder, background) by their mean grey,")
+        print("median, real / synthetic")
+        real_noise = noise_by_grey(sample / "images", range(15))
+        fake_noise = noise_by_grey(synth / "images", synth_frames[:15])
+        for (low, high), r, f in zip(NOISE_BANDS, real_noise, fake_noise):
+            cell = lambda x: "   -" if x is None else f"{x:4.1f}"
+            print(f"  grey {low:>5}-{high:<4} {cell(r)} / {cell(f)}")
 
 
 if __name__ == "__main__":

@@ -15,9 +15,10 @@ constexpr int kNoiseShifts = 64;
 }  // namespace
 
 Sensor::Sensor(cv::Size size, int id, const SensorNoise& noise)
-    : read_variance_(static_cast<float>(noise.read_noise * noise.read_noise)),
-      shot_noise_(static_cast<float>(noise.shot_noise)),
-      max_noise_(static_cast<float>(noise.max_noise)) {
+    : dim2_(static_cast<float>(noise.dim * noise.dim)),
+      bright2_(static_cast<float>(noise.bright * noise.bright)),
+      black4_(static_cast<float>(std::pow(noise.black_slope, 4.0))),
+      amount_(static_cast<float>(noise.amount)) {
   unit_noise_.create(size.height + kNoiseShifts, size.width + kNoiseShifts, CV_32FC1);
   cv::RNG(0x6e015e + static_cast<std::uint64_t>(id)).fill(unit_noise_, cv::RNG::NORMAL, 0.0, 1.0);
 }
@@ -27,13 +28,16 @@ void Sensor::ReadOut(const cv::Mat& grey, std::uint64_t seed, cv::Mat& image) co
   const int dx = rng.uniform(0, kNoiseShifts), dy = rng.uniform(0, kNoiseShifts);
   const cv::Mat noise = unit_noise_(cv::Rect(dx, dy, grey.cols, grey.rows));
   image.create(grey.rows, grey.cols, CV_8UC1);
-  // Per pixel, v = 255 grey (clamped to 0-255): round(v + min(max_noise, sqrt(read^2 + shot v))
-  // n), saturated to 0-255. In SIMD lanes (the scalar form cost five times as much), the same
-  // arithmetic in the tail.
+  // Per pixel, v = 255 grey (clamped to 0-255; at least kLeast in the spread): round(v + sigma n),
+  // saturated to 0-255, sigma = amount (1 / s1^4 + 1 / s2^4)^(-1/4), s1^2 = dim^2 / v^2 +
+  // bright^2, s2^4 = black^4 v^3 (SensorNoise). In SIMD lanes (the scalar form cost five times as
+  // much), the same arithmetic in the tail.
+  constexpr float kLeast = 1e-3f;
   using namespace cv;
-  const v_float32 scale = vx_setall_f32(255.0f), zero = vx_setzero_f32(),
-                  read = vx_setall_f32(read_variance_), shot = vx_setall_f32(shot_noise_),
-                  most = vx_setall_f32(max_noise_);
+  const v_float32 scale = vx_setall_f32(255.0f), zero = vx_setzero_f32(), one = vx_setall_f32(1.0f),
+                  least = vx_setall_f32(kLeast), dim2 = vx_setall_f32(dim2_),
+                  bright2 = vx_setall_f32(bright2_), black4 = vx_setall_f32(black4_),
+                  amount = vx_setall_f32(amount_);
   const int lanes = v_float32::nlanes;
   for (int y = 0; y < grey.rows; ++y) {
     const float* g = grey.ptr<float>(y);
@@ -44,7 +48,10 @@ void Sensor::ReadOut(const cv::Mat& grey, std::uint64_t seed, cv::Mat& image) co
       v_int32 level[4];
       for (int k = 0; k < 4; ++k) {
         const v_float32 v = v_min(v_max(vx_load(g + x + k * lanes) * scale, zero), scale);
-        const v_float32 sigma = v_min(most, v_sqrt(v_fma(shot, v, read)));
+        const v_float32 u = v_max(v, least), u2 = u * u;
+        const v_float32 s1 = v_fma(dim2, one / u2, bright2);
+        const v_float32 inverse = one / (s1 * s1) + one / (black4 * u2 * u);
+        const v_float32 sigma = amount / v_sqrt(v_sqrt(inverse));
         level[k] = v_round(v_fma(sigma, vx_load(n + x + k * lanes), v));
       }
       v_pack_u_store(out + x, v_pack(level[0], level[1]));
@@ -52,8 +59,11 @@ void Sensor::ReadOut(const cv::Mat& grey, std::uint64_t seed, cv::Mat& image) co
     }
     for (; x < grey.cols; ++x) {
       const float v = std::clamp(255.0f * g[x], 0.0f, 255.0f);
-      const float sigma = std::min(max_noise_, std::sqrt(shot_noise_ * v + read_variance_));
-      out[x] = saturate_cast<std::uint8_t>(sigma * n[x] + v);
+      const float u = std::max(v, kLeast), u2 = u * u;
+      const float s1 = std::fma(dim2_, 1.0f / u2, bright2_);
+      const float inverse = 1.0f / (s1 * s1) + 1.0f / (black4_ * u2 * u);
+      const float sigma = amount_ / std::sqrt(std::sqrt(inverse));
+      out[x] = saturate_cast<std::uint8_t>(std::fma(sigma, n[x], v));
     }
   }
 }

@@ -28,7 +28,7 @@ const RigSetup& Fly() {
 }
 
 // Without blur, defocus or noise.
-constexpr RenderOptions kSharp{.blur_sigma_px = 0.0, .noise = {.max_noise = 0.0}, .defocus_px_per_unit = 0.0};
+constexpr RenderOptions kSharp{.blur_sigma_px = 0.0, .noise = {.amount = 0.0}, .defocus_px_per_unit = 0.0};
 
 // The row where the holder ends at a column: the first from the top that is black (to the
 // oblique and front cameras, where the holder shines).
@@ -362,7 +362,7 @@ TEST(SynthHolder, ItsHighlightsAreBrokenUpByCracksAndFibres) {
   double departure = 0.0;
   int pixels = 0;
   for (const int c : {0, 2, 4, 6}) {
-    const CameraRenderer renderer(cameras.cameras[c], scene, RenderOptions{.noise = {.max_noise = 0.0}});
+    const CameraRenderer renderer(cameras.cameras[c], scene, RenderOptions{.noise = {.amount = 0.0}});
     cv::Mat image, blurred;
     renderer.Render(scene.fly, 0, &buffers).image.convertTo(image, CV_32F);
     cv::blur(image, blurred, cv::Size(15, 15));
@@ -474,7 +474,7 @@ struct StandingFlyFromTheSide {
       : camera(TrueCameras(Fly().rig, 3).cameras[1]),
         fly(3),
         scene(MakeScene(fly.Geometry(StandingPose()), fly, AnimalFrame(Fly().rig))),
-        renderer(camera, scene, RenderOptions{.noise = {.max_noise = 0.0}}),
+        renderer(camera, scene, RenderOptions{.noise = {.amount = 0.0}}),
         image(renderer.Render(scene.fly, 0, &buffers).image.clone()) {}
   Camera camera;
   FlyModel fly;

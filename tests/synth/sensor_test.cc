@@ -26,26 +26,31 @@ Spread ReadFlat(const Sensor& sensor, cv::Size size, double level, int first, in
   return {mean[0], sigma[0]};
 }
 
-TEST(SynthSensor, ItsNoiseGrowsWithTheLightAndStopsAtItsMost) {
-  // Defaults: read noise 1, shot noise 0.16 per level, at most 3.6 levels. 96 columns (whole
-  // blocks of the SIMD loop, 16 or 32 pixels) and 5 more, so that both paths are measured.
+TEST(SynthSensor, ItsNoiseIsLargestInTheDimGreysAndNoneInTheBlack) {
+  // Defaults (SensorNoise): the spread at grey v is (1 / s1^4 + 1 / s2^4)^(-1/4), s1^2 = 160^2 /
+  // v^2 + 3.4^2, s2^4 = 2.8^4 v^3. 96 columns (whole blocks of the SIMD loop, 16 or 32 pixels)
+  // and 5 more, so that both paths are measured.
   const cv::Size size(101, 600);
   const Sensor sensor(size, 3, SensorNoise{});
   for (const auto& [first, end] : {std::pair{0, 96}, std::pair{96, 101}}) {
     SCOPED_TRACE(::testing::Message() << "columns " << first << "-" << end);
-    // In the black, only the read noise, clipped at 0: mean 0.4, spread 0.6 (as the sample's
-    // black background has).
+    // Black stays black (the sample's black background: mean grey 0.4-0.8, nearly all 0).
     const Spread black = ReadFlat(sensor, size, 0.0, first, end);
-    EXPECT_LT(black.mean, 0.6);
-    EXPECT_LT(black.sigma, 0.9);
-    // Grey 20: sqrt(1 + 0.16 x 20) = 2.05.
-    const Spread dim = ReadFlat(sensor, size, 20.0, first, end);
-    EXPECT_NEAR(dim.mean, 20.0, 0.3);
-    EXPECT_NEAR(dim.sigma, 2.05, 0.15);
-    // Grey 128: sqrt(1 + 0.16 x 128) = 4.6, held to 3.6.
+    EXPECT_LT(black.mean, 0.05);
+    EXPECT_LT(black.sigma, 0.2);
+    // Grey 16: 10.4, a little less where it clips at 0 (the sample's static pixels of mean grey
+    // 14-18 vary by 9.5 over its frames).
+    const Spread dim = ReadFlat(sensor, size, 16.0, first, end);
+    EXPECT_NEAR(dim.mean, 16.0, 0.8);
+    EXPECT_NEAR(dim.sigma, 10.0, 0.8);
+    // Grey 40: 5.25 (the sample's 30-55: 4.8-5.8).
+    const Spread middle = ReadFlat(sensor, size, 40.0, first, end);
+    EXPECT_NEAR(middle.mean, 40.0, 0.5);
+    EXPECT_NEAR(middle.sigma, 5.25, 0.35);
+    // Grey 128: 3.6 (the sample's 90-160: 3.6-3.8).
     const Spread bright = ReadFlat(sensor, size, 128.0, first, end);
     EXPECT_NEAR(bright.mean, 128.0, 0.3);
-    EXPECT_NEAR(bright.sigma, 3.6, 0.2);
+    EXPECT_NEAR(bright.sigma, 3.62, 0.2);
   }
 }
 
@@ -55,7 +60,7 @@ TEST(SynthSensor, WithoutNoiseItRoundsAndSaturates) {
   cv::Mat grey(size, CV_32FC1);
   for (int x = 0; x < size.width; ++x) grey.col(x).setTo(-0.2 + 1.4 * x / (size.width - 1));
   cv::Mat image;
-  Sensor(size, 0, SensorNoise{.max_noise = 0.0}).ReadOut(grey, 7, image);
+  Sensor(size, 0, SensorNoise{.amount = 0.0}).ReadOut(grey, 7, image);
   for (int x = 0; x < size.width; ++x) {
     const double expected = std::clamp(std::round(255.0 * grey.at<float>(0, x)), 0.0, 255.0);
     EXPECT_EQ(image.at<std::uint8_t>(1, x), expected) << "column " << x;
