@@ -134,12 +134,13 @@ double BallClearance(const std::vector<Ellipsoid>& ellipsoids, const Ball& ball)
 Eigen::Vector3d AntennaBase(double y) { return {0.39, 0.09 * y, 0.08}; }
 Eigen::Vector3d AntennaTip(double y) { return {0.44, 0.18 * y, 0.10}; }
 
-// `count` bristles of `length` on the upper two thirds of an ellipsoid, each leaning backwards
-// from the surface normal and bending further back towards its tip (two segments; `bend`, how
-// far back the tip half turns: 0 as far as the base half), thin and tapering; the same pattern
-// on every fly, as a fly's bristles are. They are scattered (a golden angle spiral, each place
-// moved by a fixed pseudo-random amount), not in rows.
-void AddBristles(const Ellipsoid& part, int count, double length, double bend,
+// `count` bristles of `length` on an ellipsoid from its top down to `lowest` (the unit sphere's
+// height; -0.3: a third below the middle), each leaning backwards from the surface normal and
+// bending further back towards its tip (two segments; `bend`, how far back the tip half turns: 0
+// as far as the base half), thin and tapering; the same pattern on every fly, as a fly's
+// bristles are. They are scattered (a golden angle spiral, each place moved by a fixed
+// pseudo-random amount), not in rows.
+void AddBristles(const Ellipsoid& part, int count, double length, double bend, double lowest,
                  std::vector<Capsule>* bristles) {
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
   const Eigen::Matrix3d normals = part.axes.inverse().transpose();
@@ -149,8 +150,7 @@ void AddBristles(const Ellipsoid& part, int count, double length, double bend,
     return v - std::floor(v);
   };
   for (int k = 0; k < count; ++k) {
-    // From the top down to a third below the middle.
-    const double z = std::clamp(1.0 - 1.3 * (k + jitter(k, 1.0)) / count, -0.3, 0.999);
+    const double z = std::clamp(1.0 - (1.0 - lowest) * (k + jitter(k, 1.0)) / count, lowest, 0.999);
     const double ring = std::sqrt(1.0 - z * z);
     const double angle = golden * k + 0.8 * (jitter(k, 2.0) - 0.5);
     const Eigen::Vector3d unit(ring * std::cos(angle), ring * std::sin(angle), z);
@@ -336,16 +336,23 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   g.ellipsoids.push_back(head_shape);
   // The proboscis, folded under the head: a small blunt lobe below its front, pointing down and
   // forward, most of it tucked in (the sample's side views show a little of it below the eyes,
-  // the front view below the face; no knob as wide as the face).
-  g.ellipsoids.push_back({on_head({0.29, 0.0, -0.26}),
+  // the front view below the face; no knob as wide as the face, nor a round one standing out).
+  g.ellipsoids.push_back({on_head({0.22, 0.0, -0.25}),
                           head * Rotation(Eigen::Vector3d::UnitY(), 35.0) * diagonal(0.12, 0.08, 0.075),
                           Part::kHead, 0.58});
   for (const double y : {1.0, -1.0}) {
     g.ellipsoids.push_back(
         {on_head({0.17, 0.25 * y, 0.14}), head * diagonal(0.17, 0.18, 0.28), Part::kEye, 0.62});
-    // The antenna's last segment, a blunt bulb about as grey as the head (thinner and paler, it
-    // stood out as a white peg), and its arista.
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.036 * s, Part::kAntenna, 0.50});
+    // The antenna: its second segment out to the keypoint, and from there its third hanging
+    // down in front of the face, a blunt lobe (the sample's front view shows two below the eyes'
+    // inner corners; its side views a dim bulge ahead of the face), both about as grey as the
+    // head and rounded off as lobes (drawn as the legs are, they showed a dark outline over the
+    // face); and the arista.
+    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.036 * s, Part::kAntenna, 0.56,
+                          1.0, 1.0, -1, false, true});
+    g.capsules.push_back({on_head(AntennaTip(y)),
+                          on_head(AntennaTip(y) + Eigen::Vector3d(-0.03, -0.02 * y, -0.13)), 0.045 * s,
+                          Part::kAntenna, 0.56, 1.0, 0.75, -1, false, true});
     AddArista(on_head(AntennaTip(y)), head * Eigen::Vector3d(0.9, 0.3 * y, 0.25).normalized(),
               head * Eigen::Vector3d(-0.25, 0.0, 0.9).normalized(), 0.30 * s, &g.bristles);
   }
@@ -364,9 +371,11 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   }
   // The thorax's bristles are few long, nearly straight macrochaetae (the sample's side views
   // show a dozen or so, none curling); the head's and abdomen's shorter hair bends back.
-  AddBristles(thorax, 14, 0.36 * s, 0.3, &g.bristles);
-  AddBristles(head_shape, 14, 0.22 * s, 1.5, &g.bristles);
-  for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, 1.5, &g.bristles);
+  AddBristles(thorax, 14, 0.36 * s, 0.3, -0.3, &g.bristles);
+  // The head's only on its top, between and behind the eyes (the sample's front view shows them
+  // fanning up from there; the face is bare).
+  AddBristles(head_shape, 12, 0.22 * s, 1.5, 0.3, &g.bristles);
+  for (const Ellipsoid& segment : abdomen) AddBristles(segment, 10, 0.06 * s, 1.5, -0.3, &g.bristles);
   const auto legs = LegJoints(pose);
   for (std::size_t l = 0; l < legs.size(); ++l) {
     const bool front = l % 3 == 0;  // legs in kLegNames' order: RF RM RH LF LM LH

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
+#include <string>
 
 #include "df3d/synth/fly.h"
 #include "df3d/util/error.h"
@@ -249,6 +251,41 @@ TEST(FlyModel, TheThoraxBearsAFewNearlyStraightBristles) {
   EXPECT_LE(thorax, 20);
   ASSERT_GT(head, 0);
   EXPECT_GT(head_bend / head, 25.0);
+}
+
+TEST(FlyModel, TheAntennaeHangBeforeABareFace) {
+  // The head's bristles stand on its top only (the sample's front view shows them fanning up
+  // between the eyes; its face is bare), and each antenna's last segment hangs down from the
+  // antenna keypoint in front of the face, as the sample's front view shows two lobes below the
+  // eyes' inner corners.
+  const FlyModel fly(3);
+  const FlyPose pose = StandingPose();
+  const FlyGeometry geometry = fly.Geometry(pose);
+  const Ellipsoid* head = nullptr;
+  for (const Ellipsoid& e : geometry.ellipsoids)
+    if (e.part == Part::kHead && (head == nullptr || e.axes.determinant() > head->axes.determinant()))
+      head = &e;
+  ASSERT_NE(head, nullptr);
+  const Eigen::Matrix3d to_unit = head->axes.inverse();
+  int on_head = 0;
+  for (const Capsule& b : geometry.bristles) {
+    const Eigen::Vector3d unit = to_unit * (b.a - head->centre);
+    if (std::abs(unit.norm() - 1.0) > 1e-9) continue;
+    ++on_head;
+    EXPECT_GT(unit.z(), 0.25) << "a head bristle at height " << unit.z();
+  }
+  EXPECT_GE(on_head, 10);
+  std::map<std::string, Eigen::Vector3d> at;
+  for (const auto& [name, p] : fly.Keypoints(pose)) at[name] = p;
+  for (const std::string side : {"R", "L"}) {
+    const Eigen::Vector3d& tip = at.at(side + "_antenna");
+    double lowest = tip.z();
+    for (const Capsule& c : geometry.capsules)
+      if (c.part == Part::kAntenna && (c.a - tip).norm() < 1e-9) lowest = std::min(lowest, c.b.z());
+    const double hangs = (tip.z() - lowest) / fly.dimensions().scale;
+    EXPECT_GT(hangs, 0.1) << side << " antenna";
+    EXPECT_LT(hangs, 0.2) << side << " antenna";
+  }
 }
 
 // Dominant frequency of a signal (Hz) by counting upward mean crossings.

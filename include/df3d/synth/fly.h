@@ -61,7 +61,7 @@ struct Capsule {
   int limb = -1;
   // A tarsus: its five tarsomeres show, the joints between them darker.
   bool tarsomeres = false;
-  // A broad lobe (a coxa): its grey and opacity fall off from its middle to its outline
+  // A broad lobe (a coxa, an antenna): its grey and opacity fall off from its middle to its outline
   // gradually, not only near the outline as a thin segment's do.
   bool lobe = false;
 };
