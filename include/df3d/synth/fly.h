@@ -61,8 +61,8 @@ struct Capsule {
   int limb = -1;
   // A tarsus: its five tarsomeres show, the joints between them darker.
   bool tarsomeres = false;
-  // A broad lobe (a coxa, an antenna): its grey and opacity fall off from its middle to its outline
-  // gradually, not only near the outline as a thin segment's do.
+  // A broad lobe (a coxa, an antenna): its grey and opacity fall off from its middle to its
+  // outline gradually, not only near the outline as a thin segment's do.
   bool lobe = false;
 };
 
