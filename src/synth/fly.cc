@@ -330,8 +330,10 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   // eyes, which cover most of its sides and bulge out at its upper corners, level with the top of
   // the thorax (the sample's front and oblique views). It reaches up to the holder, as the
   // sample's does (no black gap between them in the side views; in the front view the holder's
-  // edge cuts the head's top flat), the antennae half way down its front.
-  const Ellipsoid head_shape{on_head({0.18, 0.0, 0.07}), head * diagonal(0.22, 0.34, 0.34), Part::kHead,
+  // edge cuts the head's top flat), the antennae half way down its front. Its back reaches into
+  // the thorax's front, leaving no notch between them above the neck in the side views (the
+  // sample's show none; 0.04 shorter behind, it left a dark V there, under the holder).
+  const Ellipsoid head_shape{on_head({0.15, 0.0, 0.07}), head * diagonal(0.25, 0.34, 0.34), Part::kHead,
                              0.60};
   g.ellipsoids.push_back(head_shape);
   // The proboscis, folded under the head: a small blunt lobe below its front, pointing down and
