@@ -332,7 +332,7 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
   // sample's does (no black gap between them in the side views; in the front view the holder's
   // edge cuts the head's top flat), the antennae half way down its front. Its back reaches into
   // the thorax's front, leaving no notch between them above the neck in the side views (the
-  // sample's show none; 0.04 shorter behind, it left a dark V there, under the holder).
+  // sample's show none; 0.06 shorter behind, it left a dark V there, under the holder).
   const Ellipsoid head_shape{on_head({0.15, 0.0, 0.07}), head * diagonal(0.25, 0.34, 0.34), Part::kHead,
                              0.60};
   g.ellipsoids.push_back(head_shape);
