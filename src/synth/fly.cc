@@ -31,9 +31,10 @@ constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 constexpr double kFrontCoxaAlbedo = 0.76;
 // And thicker: broad lobes under the head, narrowing to the trochanter (in the sample's side
 // views ~50 px across at the body, by eye; at the other coxae's radii ~30), proximal and distal
-// radii as kRadii's. Drawn as lobes (Capsule::lobe), they round off from their middles: as the
+// radii as kRadii's. No thicker at the body: a joint counts as seen through 0.18 units of
+// surface (synth.cc), and at 0.115 the coxa's own hid its body-coxa joint in most views. Drawn as lobes (Capsule::lobe), they round off from their middles: as the
 // thin segments are drawn, flat to near their outlines, they read as pale slabs.
-constexpr std::array<double, 2> kFrontCoxaRadii = {0.115, 0.065};
+constexpr std::array<double, 2> kFrontCoxaRadii = {0.10, 0.07};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {
   return Eigen::AngleAxisd(degrees * kDegree, axis.normalized()).toRotationMatrix();

@@ -567,7 +567,7 @@ TEST(SynthRender, TheFrontCoxaeAreTheBrightestOfTheLegs) {
   // grey in a 25 px box around a coxa's middle: 171 of 255 for the front legs, 149 for the middle
   // and hind ones; bench/synth_realism.py). A standing fly from the side (camera 1, its right
   // side): the box around the right front coxa is at least 25 levels brighter than the one
-  // around the right middle coxa (186 and 145 here; 156 and 145 with the front coxae as pale as
+  // around the right middle coxa (184 and 145 here; 156 and 145 with the front coxae as pale as
   // the others, as before).
   const StandingFlyFromTheSide view;
   const BodyFrame body = AnimalFrame(Fly().rig);
