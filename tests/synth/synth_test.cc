@@ -177,6 +177,25 @@ TEST_F(SynthExperiment, VisibilityComesFromTheDepthTestAndMatchesTheRig) {
   EXPECT_GT(front_left_in_3, 4 * 2) << "camera 3 sees the left front leg";
 }
 
+TEST_F(SynthExperiment, EveryBodyCoxaJointIsSeenFromItsSide) {
+  // A joint is seen through 0.18 units of surface, its limb's own radius: a segment thicker
+  // than that at a joint hides the joint from every camera (front coxae 0.115 of the body scale
+  // at the body did, in all seven). Each body-coxa joint is seen in most frames by one of the
+  // cameras of its side (0-2 for the right legs, 4-6 for the left; the thorax hides the middle
+  // ones from the side cameras 1 and 5 in most frames).
+  const auto rows = ReadTruth2D(Exp() / "truth" / "points2d.csv");
+  for (const std::string leg : {"RF", "RM", "RH", "LF", "LM", "LH"}) {
+    const int joint = Fly().skeleton.JointIndex(leg + "_body_coxa");
+    const int first = leg[0] == 'R' ? 0 : 4;
+    std::array<int, 3> seen{};
+    for (const auto& row : rows) {
+      if (row.joint == joint && row.camera >= first && row.camera < first + 3)
+        seen[row.camera - first] += row.visible;
+    }
+    EXPECT_GE(*std::max_element(seen.begin(), seen.end()), 3) << leg << "_body_coxa, of 4 frames";
+  }
+}
+
 TEST_F(SynthExperiment, CandidatesAreWhatPose2dWrites) {
   const NpyArray array = ReadNpy(Exp() / "df3d" / "pose2d" / "candidates.npy");
   ASSERT_EQ(array.shape, (std::vector<std::size_t>{7, 4, 38, 10, 3}));
