@@ -27,13 +27,14 @@ constexpr double kFemurThickest = 0.068;
 // tarsi peak at grey 146, 129 and 91 half way along (bench/RESULTS.md, "synth: how close").
 constexpr std::array<double, 4> kLegAlbedo = {0.60, 0.58, 0.49, 0.40};
 // The front legs' coxae are paler still: the sample's brightest parts (around them grey 171 of
-// 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae"; ours 170 and 150).
+// 255, the middle and hind legs' 149; bench/synth_realism.py, "the coxae"; ours 171 and 150).
 constexpr double kFrontCoxaAlbedo = 0.76;
 // And thicker: broad lobes under the head, narrowing to the trochanter (in the sample's side
 // views ~50 px across at the body, by eye; at the other coxae's radii ~30), proximal and distal
-// radii as kRadii's. No thicker at the body: a joint counts as seen through 0.18 units of
-// surface (synth.cc), and at 0.115 the coxa's own hid its body-coxa joint in most views. Drawn as lobes (Capsule::lobe), they round off from their middles: as the
-// thin segments are drawn, flat to near their outlines, they read as pale slabs.
+// radii as kRadii's. Drawn as lobes (Capsule::lobe), they round off from their middles: drawn as
+// the thin segments are, flat to near their outlines, they read as pale slabs. No thicker at the
+// body: a joint counts as seen through 0.18 units of surface (synth.cc), and at 0.115 the coxa's
+// own surface hid its body-coxa joint from every camera.
 constexpr std::array<double, 2> kFrontCoxaRadii = {0.10, 0.07};
 
 Eigen::Matrix3d Rotation(const Eigen::Vector3d& axis, double degrees) {

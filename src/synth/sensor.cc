@@ -49,8 +49,8 @@ void Sensor::ReadOut(const cv::Mat& grey, std::uint64_t seed, cv::Mat& image) co
       for (int k = 0; k < 4; ++k) {
         const v_float32 v = v_min(v_max(vx_load(g + x + k * lanes) * scale, zero), scale);
         const v_float32 u = v_max(v, least), u2 = u * u;
-        const v_float32 s1 = v_fma(dim2, one / u2, bright2);
-        const v_float32 inverse = one / (s1 * s1) + one / (black4 * u2 * u);
+        const v_float32 s1_squared = v_fma(dim2, one / u2, bright2);
+        const v_float32 inverse = one / (s1_squared * s1_squared) + one / (black4 * u2 * u);
         const v_float32 sigma = amount / v_sqrt(v_sqrt(inverse));
         level[k] = v_round(v_fma(sigma, vx_load(n + x + k * lanes), v));
       }
@@ -60,8 +60,8 @@ void Sensor::ReadOut(const cv::Mat& grey, std::uint64_t seed, cv::Mat& image) co
     for (; x < grey.cols; ++x) {
       const float v = std::clamp(255.0f * g[x], 0.0f, 255.0f);
       const float u = std::max(v, kLeast), u2 = u * u;
-      const float s1 = std::fma(dim2_, 1.0f / u2, bright2_);
-      const float inverse = 1.0f / (s1 * s1) + 1.0f / (black4_ * u2 * u);
+      const float s1_squared = std::fma(dim2_, 1.0f / u2, bright2_);
+      const float inverse = 1.0f / (s1_squared * s1_squared) + 1.0f / (black4_ * u2 * u);
       const float sigma = amount_ / std::sqrt(std::sqrt(inverse));
       out[x] = saturate_cast<std::uint8_t>(std::fma(sigma, n[x], v));
     }

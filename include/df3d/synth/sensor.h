@@ -14,7 +14,7 @@ namespace df3d::synth {
 // black_slope v^0.75). The two combine as (s1^-4 + s2^-4)^(-1/4), s1 = sqrt((dim / v)^2 +
 // bright^2), s2 = black_slope v^0.75. Measured on the sample's static pixels (the holder, the
 // background), the spread over its 15 frames: 1.4 at mean grey ~1, 6.5 at 5, 9.5 at 16, 5.8 at
-// 35, 4.4 at 62, 3.6 at 100-145 (bench/synth_details.py, "sensor").
+// 35, 4.4 at 62, 3.6 at 100-145 (bench/synth_details.py, "noise by grey").
 struct SensorNoise {
   double dim = 160.0;        // grey levels times grey levels
   double bright = 3.4;       // grey levels
