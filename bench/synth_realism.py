@@ -16,6 +16,8 @@ sample's). Two tables:
   of each camera pooled, the mean gradient magnitude split by the size of the step (what the
   pixels with a gradient in each range add to the mean), and the grey of the bright pixels
   there (above 100 of 255: the fly, the ball's crest): 90th and 99th percentile per camera;
+  the sharpness over the fly per camera (rows 140-380, frames 0 and 7: the gradient after a 1 px
+  blur over the pixels above grey 60 and 4 px around them, its 90th and 99th percentile);
   and the outline's sharpness in the side and rear cameras: down each fifth column, from the
   first black pixel below the holder into the fly (a rise to above 90 of 255 within 15 px, at
   row 280 or above: lower down the columns meet the legs and the ball's crest), the steepest
@@ -107,6 +109,23 @@ def gradient_by_step(crops):
         magnitude.mean())
 
 
+# Below the holder's edge in every camera of the sample and the rig (the front camera's bright
+# line lies above it).
+SHARPNESS_ROWS = slice(140, 380)
+
+
+def sharpness(crops):
+    """The 90th and 99th percentile of the gradient (grey levels per px, after a 1 px blur) over the
+    fly in `crops` (0-1 grey): pixels above grey 60 after the blur and 4 px around them."""
+    values = []
+    for c in crops:
+        smooth = ndimage.gaussian_filter(c * 255.0, 1.0)
+        fly = ndimage.binary_dilation(smooth > 60, iterations=4)
+        values.append(np.hypot(*np.gradient(smooth))[fly])
+    v = np.concatenate(values)
+    return np.percentile(v, 90), np.percentile(v, 99)
+
+
 def where_the_gradient_is(sample, synth):
     real, ours = fly_rows(sample / "images"), fly_rows(synth / "images")
     cameras = [c for c in range(7) if real[c] and ours[c]]
@@ -123,6 +142,12 @@ def where_the_gradient_is(sample, synth):
         p = [np.percentile(v[v > 100 / 255], (90, 99)) * 255 for v in (np.concatenate([x.ravel() for x in d[c]])
                                                                       for d in (real, ours))]
         print(f"    camera {c}: {p[0][0]:.0f} / {p[1][0]:.0f}, {p[0][1]:.0f} / {p[1][1]:.0f}")
+    print("  sharpness over the fly (rows 140-380): 90th / 99th percentile of the gradient after a 1 px")
+    print("  blur, grey levels per px, real / synthetic:")
+    for c in cameras:
+        a, b = (sharpness([grey(p)[SHARPNESS_ROWS] for p in (frame(d / "images", c, f) for f in (0, 7))
+                           if p is not None]) for d in (sample, synth))
+        print(f"    camera {c}: {a[0]:4.1f} / {b[0]:4.1f}, {a[1]:4.1f} / {b[1]:4.1f}")
     print("  the fly's upper outline, frame 0: steepest step, rise (grey levels), 10-90 % width (px):")
     for c in (0, 1, 5, 6):
         r, o = (first_image(d / "images", c) for d in (sample, synth))
