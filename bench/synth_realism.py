@@ -35,6 +35,8 @@ sample's). Two tables:
 - the coxae: per pair of legs, the 95th percentile of the grey in a 25 px box around each coxa's
   middle (half way from body_coxa to coxa_femur: DeepFly3D's detections on the sample, the truth
   on the synthetic fly), over frames 0-7 and every camera: median and 90th percentile;
+- the thorax's side: per side and rear camera, the median grey of a 25 px box 0, 40 and 80 px
+  above the middle leg's body-coxa joint (the detections; the truth), frames 0-7, median;
 - the holder's lower edge in camera 1, frame 0: at eight columns away from the fly, the first
   row of 8 below grey 12 (median of 7 columns). (In camera 5 the sample's holder is too dark,
   grey ~18, for this.)
@@ -284,8 +286,8 @@ def the_holder(sample, synth):
 
 
 def images_and_joints(experiment, points, visible_only, frames):
-    """Per camera's image of frames 0..frames-1 that exists: the image (255 levels) and its
-    joints' positions by name."""
+    """Per camera's image of frames 0..frames-1 that exists: the image (255 levels), its
+    joints' positions by name and the camera."""
     joints = collections.defaultdict(dict)
     for frame_index, camera, joint, x, y in points2d_csv.rows(points, visible_only):
         if frame_index < frames:
@@ -293,14 +295,14 @@ def images_and_joints(experiment, points, visible_only, frames):
     for (frame_index, camera), at in joints.items():
         path = frame(experiment / "images", camera, frame_index)
         if path is not None:
-            yield grey(path) * 255.0, at
+            yield grey(path) * 255.0, at, camera
 
 
 def coxa_brightness(experiment, points):
     """Per pair of legs (F, M, H), the 95th percentiles of the grey (255 levels) in 25 px boxes
     around the coxae's middles, frames 0-7."""
     found = collections.defaultdict(list)
-    for image, at in images_and_joints(experiment, points, False, 8):
+    for image, at, _ in images_and_joints(experiment, points, False, 8):
         for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
             if f"{leg}_body_coxa" in at and f"{leg}_coxa_femur" in at:
                 x, y = ((at[f"{leg}_body_coxa"] + at[f"{leg}_coxa_femur"]) / 2).astype(int)
@@ -319,6 +321,40 @@ def the_coxae(sample, synth):
         if real[pair] and ours[pair]:
             a, b = (f"{np.median(v):.0f} ({np.percentile(v, 90):.0f})" for v in (real[pair], ours[pair]))
             print(f"    {name:>6}: {a} / {b}")
+
+
+# Heights above the middle leg's body-coxa joint, px: the thorax's side from the coxa up.
+THORAX_HEIGHTS = (0, 40, 80)
+
+
+def thorax_side(experiment, points):
+    """Per (camera, height of THORAX_HEIGHTS), the median greys (255 levels) of 25 px boxes that
+    far above the middle leg's body-coxa joint of the camera's side (R in cameras 0-2, L in 4-6),
+    frames 0-7."""
+    found = collections.defaultdict(list)
+    for image, at, camera in images_and_joints(experiment, points, False, 8):
+        joint = ("R" if camera < 3 else "L") + "M_body_coxa"
+        if camera == 3 or joint not in at:
+            continue
+        x, y = at[joint].astype(int)
+        for height in THORAX_HEIGHTS:
+            top = y - height - 12
+            if top >= 0 and x >= 12:
+                found[(camera, height)].append(np.median(image[top:top + 25, x - 12:x + 13]))
+    return found
+
+
+def the_thorax_side(sample, synth):
+    print()
+    print("the thorax's side: median grey of a 25 px box 0, 40 and 80 px above the middle coxa's body")
+    print("joint, frames 0-7, median over them, real / synthetic")
+    real = thorax_side(sample, sample / "points2d.csv")
+    ours = thorax_side(synth, synth / "truth" / "points2d.csv")
+    for camera in (0, 1, 2, 4, 5, 6):
+        cells = [f"{np.median(real[(camera, h)]):3.0f} / {np.median(ours[(camera, h)]):3.0f}"
+                 for h in THORAX_HEIGHTS if real[(camera, h)] and ours[(camera, h)]]
+        if cells:
+            print(f"    camera {camera}: " + ",   ".join(cells))
 
 
 HOLDER_EDGE_COLUMNS = (40, 120, 200, 280, 680, 760, 840, 920)
@@ -350,7 +386,7 @@ def tarsus_departures(experiment, points, visible_only):
     """Per tarsus of frames 0-14 (long enough, on the tarsus), the departure of its grey profile
     from the profile's 15 px running mean, over its mean grey."""
     departures = []
-    for image, at in images_and_joints(experiment, points, visible_only, 15):
+    for image, at, _ in images_and_joints(experiment, points, visible_only, 15):
         for leg in ("RF", "RM", "RH", "LF", "LM", "LH"):
             a, b = at.get(f"{leg}_tibia_tarsus"), at.get(f"{leg}_tarsus_tip")
             if a is None or b is None:
@@ -418,6 +454,7 @@ def main():
     the_body_from_back_to_belly(sample, synth)
     the_holder(sample, synth)
     the_coxae(sample, synth)
+    the_thorax_side(sample, synth)
     the_holders_edge(sample, synth)
     the_tarsi(sample, synth)
 
