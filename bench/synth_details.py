@@ -193,8 +193,9 @@ def main():
         print("median, real / synthetic")
         real_noise = noise_by_grey(sample / "images", range(15))
         fake_noise = noise_by_grey(synth / "images", synth_frames[:15])
+        def cell(x):
+            return "   -" if x is None else f"{x:4.1f}"
         for (low, high), r, f in zip(NOISE_BANDS, real_noise, fake_noise):
-            cell = lambda x: "   -" if x is None else f"{x:4.1f}"
             print(f"  grey {low:>5}-{high:<4} {cell(r)} / {cell(f)}")
 
 

@@ -352,11 +352,19 @@ FlyGeometry FlyModel::Geometry(const FlyPose& pose) const {
     // inner corners; its side views a dim bulge ahead of the face), both about as grey as the
     // head and rounded off as lobes (drawn as the legs are, they showed a dark outline over the
     // face); and the arista.
-    g.capsules.push_back({on_head(AntennaBase(y)), on_head(AntennaTip(y)), 0.036 * s, Part::kAntenna, 0.56,
-                          1.0, 1.0, -1, false, true});
-    g.capsules.push_back({on_head(AntennaTip(y)),
-                          on_head(AntennaTip(y) + Eigen::Vector3d(-0.03, -0.02 * y, -0.13)), 0.045 * s,
-                          Part::kAntenna, 0.56, 1.0, 0.75, -1, false, true});
+    g.capsules.push_back({.a = on_head(AntennaBase(y)),
+                          .b = on_head(AntennaTip(y)),
+                          .radius = 0.036 * s,
+                          .part = Part::kAntenna,
+                          .albedo = 0.56,
+                          .lobe = true});
+    g.capsules.push_back({.a = on_head(AntennaTip(y)),
+                          .b = on_head(AntennaTip(y) + Eigen::Vector3d(-0.03, -0.02 * y, -0.13)),
+                          .radius = 0.045 * s,
+                          .part = Part::kAntenna,
+                          .albedo = 0.56,
+                          .taper = 0.75,
+                          .lobe = true});
     AddArista(on_head(AntennaTip(y)), head * Eigen::Vector3d(0.9, 0.3 * y, 0.25).normalized(),
               head * Eigen::Vector3d(-0.25, 0.0, 0.9).normalized(), 0.30 * s, &g.bristles);
   }

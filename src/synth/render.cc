@@ -423,7 +423,9 @@ void DrawLimbs(const Camera& camera, const Eigen::Matrix3d& rotation, const Limb
         const double t = capsule.shape.Intersect(unit_d, &normal);
         const double z = t * unit_d.z();
         if (t <= 0.0 || !(z < depth.at<float>(y, x))) return;
-        // A lobe rounds off from its middle: |cos|^2, 1 - (distance from the axis / radius)^2.
+        // A thin segment is opaque and evenly grey wherever it faces the camera by more than
+        // ~0.7 (the 1.4); a lobe rounds off from its middle, as |cos|^2 = 1 - (distance from the
+        // axis / radius)^2, opaque on its axis only.
         const double facing = std::abs(normal.dot(unit_d));
         const double rounding = capsule.lobe ? facing * facing : facing;
         const double opacity =
